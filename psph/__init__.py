@@ -1,0 +1,25 @@
+"""psph: MPI-parallel SPH for dry granular flow (Potapov & Reshetnikova 2019, and beyond).
+
+Importing psph points numba's on-disk cache at a folder named by a hash of psph's own
+sources, so a changed source never meets a stale compiled kernel (numba checks only the
+file that defines a function, not the files of the functions it inlines).
+"""
+import hashlib
+import os
+import pathlib
+
+__version__ = "0.1.0"
+
+
+def _numba_cache_dir() -> str:
+    here = pathlib.Path(__file__).parent
+    h = hashlib.sha256()
+    for f in sorted(here.glob("*.py")):
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "psph", f"numba-{__version__}-{h.hexdigest()[:16]}")
+
+
+if "NUMBA_CACHE_DIR" not in os.environ:
+    os.environ["NUMBA_CACHE_DIR"] = _numba_cache_dir()

@@ -1,0 +1,74 @@
+"""Command line: ``python -m psph [SCENE.toml] [--set section.key=value ...] [--output PATH]``.
+
+Bad input stops every rank with one line naming the cause and a non-zero exit, before any
+work; an uncaught error on any rank aborts all ranks (no hang).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+#: The built-in default scene: the paper's column (geometry, material, kernel) at a coarser
+#: resolution and a softer sound speed, sized to finish in about 3 minutes on 2 ranks of a
+#: 2-core machine.  run/paper_column.toml holds the paper's full settings.
+DEFAULT_SCENE = {
+    "sph": {"d": 1.0e-3, "cs": 30.0},
+    "output": {"path": "psph_default.h5"},
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``python -m psph``."""
+    ap = argparse.ArgumentParser(
+        prog="python -m psph",
+        description="MPI-parallel SPH for dry granular flow (Potapov & Reshetnikova 2019). "
+                    "Run under mpirun -n N for N strips.")
+    ap.add_argument("scene", nargs="?", help="scene file (TOML); default: the built-in scene")
+    ap.add_argument("--set", dest="overrides", action="append", default=[],
+                    metavar="SECTION.KEY=VALUE", help="override a scene key (repeatable)")
+    ap.add_argument("--output", help="HDF5 output path (overrides output.path)")
+    ap.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    from .config import ConfigError, load
+
+    try:
+        cfg = load(args.scene, args.overrides, data=None if args.scene else DEFAULT_SCENE)
+    except ConfigError as exc:
+        # every rank parses the same input and fails the same way: no rank is left waiting
+        if os.environ.get("PMI_RANK", "0") in ("0", ""):
+            print(f"psph: error: {exc}", file=sys.stderr)
+        return 2
+    path = args.output or cfg.output.path
+
+    from .decomposition import Distributor, install_abort_hook
+    from .io import OutputExists, check_writable
+
+    dist = Distributor()
+    install_abort_hook(dist)
+    err = None
+    if dist.rank == 0:
+        try:
+            check_writable(path, args.overwrite)
+        except OutputExists as exc:
+            err = str(exc)
+    err = dist.bcast(err)
+    if err:
+        if dist.rank == 0:
+            print(f"psph: error: {err}", file=sys.stderr)
+        return 2
+    if dist.rank == 0 and not args.scene and not args.quiet:
+        print(f"psph: no scene given: running the built-in default (the paper's column at "
+              f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, about 3 minutes on 2 ranks); "
+              f"run/paper_column.toml has the paper's full settings", flush=True)
+
+    from .driver import run
+
+    run(cfg, dist, path, quiet=args.quiet)
+    return 0

@@ -1,0 +1,337 @@
+"""Scene configuration: a schema of sections and keys, TOML loading, overrides, validation.
+
+Every key has a default, a type, a unit and a check. A scene file or ``--set`` override that
+names an unknown key, or gives a value of the wrong type or out of range, raises
+:class:`ConfigError` with one line naming the source, key and value, before any work.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from typing import Any, Callable
+
+
+class ConfigError(ValueError):
+    """A scene file or override that cannot be used; the message is one line."""
+
+
+@dataclass(frozen=True)
+class Key:
+    """One configuration key: default, type, unit, description and an optional check."""
+
+    default: Any
+    kind: type
+    unit: str
+    doc: str
+    check: Callable[[Any], str | None] | None = None
+    choices: tuple | None = None
+
+
+def _positive(v):
+    return None if v > 0 else "must be > 0"
+
+
+def _nonneg(v):
+    return None if v >= 0 else "must be >= 0"
+
+
+def _open01(v):
+    return None if 0 < v < 1 else "must lie in (0, 1)"
+
+
+def _angle(v):
+    return None if 0 < v < 90 else "must lie in (0, 90) degrees"
+
+
+def _walls(v):
+    bad = [w for w in v if w not in ("left", "right", "floor")]
+    if bad:
+        return f"unknown wall {bad[0]!r} (choose from left, right, floor)"
+    if "floor" not in v:
+        return "a floor is required"
+    return None
+
+
+SCHEMA: dict[str, dict[str, Key]] = {
+    "scene": {
+        "length": Key(0.1, float, "m", "initial column length L0 (along x)", _positive),
+        "height": Key(0.05, float, "m", "initial column height H0 (along y)", _positive),
+        "walls": Key(["left", "floor"], list, "-",
+                     "fixed walls of boundary particles: 'left' at x = 0, 'right' at x = L0 "
+                     "(a gate that is never removed), 'floor' at y = 0", _walls),
+        "floor_length": Key(0.0, float, "m",
+                            "length of the floor from x = 0; 0 chooses L0*(2 + 3*a^(2/3))",
+                            _nonneg),
+        "lattice": Key("hex", str, "-", "initial particle lattice", None,
+                       ("square", "hex")),
+        "wall_stress": Key("mirror", str, "-",
+                           "stress of boundary particles: own pressure plus the granular "
+                           "neighbours' deviator ('mirror'), or pressure only", None,
+                           ("mirror", "pressure")),
+        "wall_layers": Key(2, int, "-", "layers of boundary particles in each wall",
+                           lambda v: None if 1 <= v <= 6 else "must lie in 1..6"),
+        "g": Key(9.81, float, "m/s^2", "gravitational acceleration", _positive),
+    },
+    "material": {
+        "model": Key("hypoplastic", str, "-",
+                     "stress model: the paper's stationary hypoplastic deviator (4)/(17)",
+                     None, ("hypoplastic",)),
+        "rho_s": Key(2650.0, float, "kg/m^3", "grain (solid) density", _positive),
+        "porosity": Key(0.35, float, "-", "porosity; rho0 = (1 - porosity) rho_s", _open01),
+        "phi_deg": Key(28.0, float, "deg", "internal friction angle", _angle),
+        "cohesion": Key(0.0, float, "Pa", "cohesion c", _nonneg),
+        "c0": Key(0.1, float, "-", "hypoplastic constant c0 of (4)", _positive),
+        "deviator": Key("implicit", str, "-",
+                        "deviator (4): 'implicit' (s = lambda e solving (4), s:e >= 0), "
+                        "'explicit' ((17) with s:e >= 0) or 'paper' ((17) as printed, "
+                        "s = -lambda e)", None, ("implicit", "explicit", "paper")),
+        "eta": Key(1e-4, float, "Pa/s", "regulariser eta of (4) and (7)", _positive),
+        "yield_invariant": Key("plane_strain", str, "-",
+                               "I_sigma1 of (6)-(7): trace of the plane-strain stress (-3P, "
+                               "for which (8) matches Mohr-Coulomb) or the paper's in-plane "
+                               "sum (-2P)", None, ("plane_strain", "paper")),
+        "visc_cap": Key(0.5, float, "-",
+                        "ceiling kappa on the deviator's lambda = |s|/|e|, "
+                        "lambda <= kappa rho0 h Cs, for a stable explicit step (0: none, "
+                        "as in the paper)", _nonneg),
+    },
+    "sph": {
+        "d": Key(0.78e-3, float, "m", "particle diameter = initial spacing", _positive),
+        "h_over_d": Key(1.1, float, "-", "smoothing length h = a_s d (support radius)",
+                        lambda v: None if 1.0 < v <= 3.0 else "must lie in (1, 3]"),
+        "cs": Key(600.0, float, "m/s", "sound speed Cs; B = rho0 Cs^2", _positive),
+        "cfl": Key(0.2, float, "-", "Courant number C_u", _open01),
+        "kernel": Key("normalised", str, "-",
+                      "kernel constants: 'normalised' (1/h^2, 10/(pi h^2)) or 'paper' "
+                      "(10/(3 pi h^2), 22/(pi h^2))", None, ("normalised", "paper")),
+        "density": Key("continuity", str, "-",
+                       "density from the continuity equation (1), or by summation (15) as "
+                       "in the paper", None, ("continuity", "summation")),
+        "density_floor": Key(True, bool, "-",
+                             "with the continuity equation, keep rho >= rho0 (a dilated, "
+                             "pressure-free state is not remembered)"),
+        "gradient_kernel": Key("interpolation", str, "-",
+                               "kernel of all gradients: the paper's (14), or the derivative "
+                               "of the interpolation kernel (13)", None, ("paper", "interpolation")),
+        "gradient_correction": Key("none", str, "-",
+                                   "where gradients are multiplied by the inverse moment matrix: "
+                                   "nowhere, in the strain rate only, or also in the momentum "
+                                   "equation (symmetrised)", None, ("none", "strain", "all")),
+        "alpha_visc": Key(0.01, float, "-", "Monaghan artificial viscosity a_mu", _nonneg),
+        "eps_visc": Key(0.001, float, "-", "artificial viscosity e_r", _positive),
+        "verlet_reset": Key(50, int, "-", "a first-order Verlet step every this many steps",
+                            lambda v: None if v >= 2 else "must be >= 2"),
+        "skin_over_d": Key(0.3, float, "-", "neighbour-list skin, in units of d",
+                           lambda v: None if 0 < v <= 2 else "must lie in (0, 2]"),
+    },
+    "time": {
+        "tb_end": Key(4.0, float, "-", "end time in t_b = t / sqrt(H0/g)", _positive),
+        "diag_every": Key(100, int, "steps", "diagnostics every this many steps",
+                          lambda v: None if v >= 1 else "must be >= 1"),
+        "progress_s": Key(15.0, float, "s", "seconds between progress lines", _positive),
+        "max_steps": Key(0, int, "steps", "stop after this many steps (0: no limit)",
+                         lambda v: None if v >= 0 else "must be >= 0"),
+    },
+    "output": {
+        "path": Key("psph_run.h5", str, "-", "HDF5 output file"),
+        "snapshot_every_tb": Key(0.5, float, "-", "snapshot interval in t_b", _positive),
+    },
+    "parallel": {
+        "rebalance_threshold": Key(1.1, float, "-",
+                                   "rebalance strips when max/mean owned count exceeds this",
+                                   lambda v: None if v > 1 else "must be > 1"),
+    },
+}
+
+
+class Config:
+    """Resolved configuration: ``cfg.section.key`` access plus derived quantities.
+
+    Parameters
+    ----------
+    values : dict
+        ``{section: {key: value}}`` with every key of :data:`SCHEMA` present.
+    """
+
+    def __init__(self, values: dict[str, dict[str, Any]]):
+        self._values = values
+        for sec, keys in values.items():
+            setattr(self, sec, _Section(keys))
+
+    def as_dict(self) -> dict[str, dict[str, Any]]:
+        """Return a deep copy of the resolved values."""
+        return {s: dict(k) for s, k in self._values.items()}
+
+    def to_toml(self) -> str:
+        """Return the resolved configuration as TOML text (loadable by :func:`load`)."""
+        lines = []
+        for sec, keys in self._values.items():
+            lines.append(f"[{sec}]")
+            for k, v in keys.items():
+                lines.append(f"{k} = {_toml_value(v)}")
+            lines.append("")
+        return "\n".join(lines)
+
+    # Derived quantities used throughout (SI units).
+    @property
+    def rho0(self) -> float:
+        """Neutral density rho0 = (1 - porosity) rho_s, kg/m^3."""
+        return (1.0 - self.material.porosity) * self.material.rho_s
+
+    @property
+    def h(self) -> float:
+        """Smoothing length (kernel support radius) h = a_s d, m."""
+        return self.sph.h_over_d * self.sph.d
+
+    @property
+    def t_scale(self) -> float:
+        """Time unit of t_b: sqrt(H0 / g), s."""
+        return math.sqrt(self.scene.height / self.scene.g)
+
+    @property
+    def floor_length(self) -> float:
+        """Floor length, m (the automatic choice when the key is 0)."""
+        fl = self.scene.floor_length
+        if fl > 0:
+            return fl
+        a = self.scene.height / self.scene.length
+        return self.scene.length * (2.0 + 3.0 * a ** (2.0 / 3.0))
+
+
+class _Section:
+    def __init__(self, keys):
+        self.__dict__.update(keys)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def _coerce(source: str, sec: str, key: str, spec: Key, value: Any) -> Any:
+    where = f"{source}: {sec}.{key} = {value!r}"
+    if spec.kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where}: expected a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{where}: must be finite")
+    elif spec.kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer")
+    elif spec.kind is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false")
+    elif spec.kind is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string")
+    elif spec.kind is list:
+        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+            raise ConfigError(f"{where}: expected a list of strings")
+    if spec.choices is not None and value not in spec.choices:
+        raise ConfigError(f"{where}: choose one of {', '.join(map(str, spec.choices))}")
+    if spec.check is not None:
+        msg = spec.check(value)
+        if msg:
+            raise ConfigError(f"{where}: {msg}")
+    return value
+
+
+def _parse_override(text: str):
+    if "=" not in text or "." not in text.split("=", 1)[0]:
+        raise ConfigError(f"--set {text!r}: expected section.key=value")
+    name, raw = text.split("=", 1)
+    sec, key = name.strip().split(".", 1)
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()  # a bare word is a string
+    return sec, key, value
+
+
+def load(path: str | None = None, overrides: list[str] | tuple = (),
+         data: dict | None = None) -> Config:
+    """Load and validate a configuration.
+
+    Parameters
+    ----------
+    path : str or None
+        TOML scene file; None uses the defaults only.
+    overrides : list of str
+        ``section.key=value`` strings applied after the file (TOML value syntax; a bare
+        word is taken as a string).
+    data : dict, optional
+        Already-parsed ``{section: {key: value}}`` applied after the file, before overrides.
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigError
+        One line naming the file (or ``--set``), the key and the value.
+    """
+    values = {s: {k: spec.default for k, spec in keys.items()} for s, keys in SCHEMA.items()}
+    layers = []
+    if path is not None:
+        try:
+            with open(path, "rb") as fh:
+                layers.append((path, tomllib.load(fh)))
+        except FileNotFoundError:
+            raise ConfigError(f"{path}: no such scene file") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+    if data is not None:
+        layers.append(("data", data))
+    for text in overrides:
+        sec, key, value = _parse_override(text)
+        layers.append(("--set", {sec: {key: value}}))
+    for source, layer in layers:
+        for sec, keys in layer.items():
+            if sec not in SCHEMA:
+                raise ConfigError(f"{source}: unknown section [{sec}] "
+                                  f"(known: {', '.join(SCHEMA)})")
+            if not isinstance(keys, dict):
+                raise ConfigError(f"{source}: {sec} = {keys!r}: expected a [{sec}] table")
+            for key, value in keys.items():
+                if key not in SCHEMA[sec]:
+                    raise ConfigError(f"{source}: unknown key {sec}.{key} = {value!r} "
+                                      f"(known: {', '.join(SCHEMA[sec])})")
+                values[sec][key] = _coerce(source, sec, key, SCHEMA[sec][key], value)
+    cfg = Config(values)
+    _check_consistency(cfg, path or ("--set" if overrides else "defaults"))
+    return cfg
+
+
+def _check_consistency(cfg: Config, source: str) -> None:
+    """Checks across keys: resolution against the column, floor against the column."""
+    d, sc = cfg.sph.d, cfg.scene
+    if d > min(sc.length, sc.height) / 8:
+        raise ConfigError(f"{source}: sph.d = {d!r}: must be at most 1/8 of the column's "
+                          f"smaller side ({min(sc.length, sc.height)!r} m) to resolve it")
+    if sc.floor_length and sc.floor_length < sc.length:
+        raise ConfigError(f"{source}: scene.floor_length = {sc.floor_length!r}: "
+                          f"must be at least scene.length = {sc.length!r}")
+    n = (cfg.floor_length / d) * (sc.height / d)
+    if n > 5e7:
+        raise ConfigError(f"{source}: sph.d = {d!r}: about {n:.2g} particles, too many")
+
+
+def describe_schema() -> str:
+    """Return a Markdown table of every key (drives docs/config.md)."""
+    rows = ["| key | default | unit | meaning |", "|---|---|---|---|"]
+    for sec, keys in SCHEMA.items():
+        for k, spec in keys.items():
+            choices = f" ({' / '.join(spec.choices)})" if spec.choices else ""
+            rows.append(f"| `{sec}.{k}` | `{_toml_value(spec.default)}` | {spec.unit} | "
+                        f"{spec.doc}{choices} |")
+    return "\n".join(rows)

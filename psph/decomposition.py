@@ -1,0 +1,336 @@
+"""Vertical-strip domain decomposition, halo exchange, migration and load balancing.
+
+This is the only module that imports mpi4py (lazily, on first use).  Everything else takes a
+:class:`Distributor` (or nothing); a one-rank run is simply the case ``size == 1``, in which
+no message is ever sent.
+
+Strips: rank r owns particles with ``edges[r-1] <= x < edges[r]`` (``edges`` holds the
+``size - 1`` interior edges; the outer strips reach to -inf and +inf).  Each interior strip is
+at least as wide as the halo, so a rank's ghosts come from its two neighbours only.
+"""
+from __future__ import annotations
+
+import sys
+import traceback
+
+import numba as nb
+import numpy as np
+
+from .particles import GHOST_WIDTH, STATE_WIDTH, Particles, unpack_state
+
+#: Work weights for load balancing: a boundary particle costs about a quarter of a granular
+#: one (it takes part in density and correction only).
+WORK_WEIGHT = np.array([1.0, 0.25])
+
+
+def _mpi():
+    from mpi4py import MPI  # noqa: PLC0415 - lazy by design
+    return MPI
+
+
+# ---------------------------------------------------------------------------- pure functions
+def strip_owner(x: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Rank owning each abscissa ``x`` given interior strip ``edges`` (sorted, size - 1)."""
+    return np.searchsorted(edges, x, side="right").astype(np.int64)
+
+
+def balanced_edges(x: np.ndarray, w: np.ndarray, size: int, min_width: float) -> np.ndarray:
+    """Interior edges that give each of ``size`` strips an equal share of the work ``w``.
+
+    Parameters
+    ----------
+    x : ndarray
+        Abscissae of all particles (or histogram bin centres).
+    w : ndarray
+        Work of each (weights).
+    size : int
+        Number of strips.
+    min_width : float
+        Least width of an interior strip (the halo width).
+
+    Returns
+    -------
+    ndarray
+        ``size - 1`` non-decreasing edges; interior strips at least ``min_width`` wide.
+    """
+    if size == 1:
+        return np.zeros(0)
+    order = np.argsort(x, kind="stable")
+    xs, cw = x[order], np.cumsum(w[order])
+    targets = cw[-1] * np.arange(1, size) / size
+    k = np.minimum(np.searchsorted(cw, targets), len(xs) - 1)
+    edges = xs[k].astype(np.float64)
+    for i in range(1, len(edges)):
+        edges[i] = max(edges[i], edges[i - 1] + min_width)
+    return edges
+
+
+def halo_masks(x: np.ndarray, lo: float, hi: float, width: float):
+    """Masks of owned particles that are ghosts of the left and of the right neighbour."""
+    return x < lo + width, x >= hi - width
+
+
+@nb.njit(cache=True)
+def _pack_ghost(idx, x, v, s, rho, buf):
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        buf[k, 0] = x[i, 0]
+        buf[k, 1] = x[i, 1]
+        buf[k, 2] = v[i, 0]
+        buf[k, 3] = v[i, 1]
+        buf[k, 4] = s[i, 0]
+        buf[k, 5] = s[i, 1]
+        buf[k, 6] = s[i, 2]
+        buf[k, 7] = rho[i]
+
+
+@nb.njit(cache=True)
+def _unpack_ghost(start, buf, x, v, s, rho):
+    for k in range(buf.shape[0]):
+        i = start + k
+        x[i, 0] = buf[k, 0]
+        x[i, 1] = buf[k, 1]
+        v[i, 0] = buf[k, 2]
+        v[i, 1] = buf[k, 3]
+        s[i, 0] = buf[k, 4]
+        s[i, 1] = buf[k, 5]
+        s[i, 2] = buf[k, 6]
+        rho[i] = buf[k, 7]
+
+
+# ------------------------------------------------------------------------------ distributor
+class Distributor:
+    """Owns the communicator, the strip edges and the halo pattern of one run.
+
+    Parameters
+    ----------
+    comm : mpi4py communicator, optional
+        Defaults to ``MPI.COMM_WORLD``.
+    """
+
+    def __init__(self, comm=None):
+        MPI = _mpi()
+        self.MPI = MPI
+        self.comm = comm if comm is not None else MPI.COMM_WORLD
+        self.rank = self.comm.Get_rank()
+        self.size = self.comm.Get_size()
+        self.edges = np.zeros(max(self.size - 1, 0))
+        self.left = self.rank - 1 if self.rank > 0 else MPI.PROC_NULL
+        self.right = self.rank + 1 if self.rank < self.size - 1 else MPI.PROC_NULL
+        self.imbalance = 1.0
+        self._send_idx = (np.zeros(0, np.int64), np.zeros(0, np.int64))
+        self._send_buf = (np.zeros((0, GHOST_WIDTH)), np.zeros((0, GHOST_WIDTH)))
+        self._recv_buf = (np.zeros((0, GHOST_WIDTH)), np.zeros((0, GHOST_WIDTH)))
+        self._red = np.zeros(8)
+        self._red_out = np.zeros(8)
+
+    # ---- strips
+    @property
+    def bounds(self) -> tuple[float, float]:
+        """(lo, hi) of this rank's strip."""
+        lo = self.edges[self.rank - 1] if self.rank > 0 else -np.inf
+        hi = self.edges[self.rank] if self.rank < self.size - 1 else np.inf
+        return lo, hi
+
+    def local_work(self, parts: Particles) -> float:
+        """Weighted count of owned particles (granular 1, boundary 0.25)."""
+        return float(WORK_WEIGHT[parts.owned("kind")].sum())
+
+    def measure_imbalance(self, parts: Particles) -> float:
+        """Max over mean of the per-rank work; stored in ``self.imbalance``."""
+        w = self.local_work(parts)
+        if self.size == 1:
+            self.imbalance = 1.0
+            return 1.0
+        mx = self.comm.allreduce(w, op=self.MPI.MAX)
+        tot = self.comm.allreduce(w, op=self.MPI.SUM)
+        self.imbalance = mx / (tot / self.size) if tot > 0 else 1.0
+        return self.imbalance
+
+    def rebalance(self, parts: Particles, min_width: float) -> None:
+        """Move the strip edges so each rank holds an equal share of the work.
+
+        Each rank sends its owned abscissae and weights to all (an Allgatherv at the rare
+        rebalance); every rank then computes the same edges.
+        """
+        if self.size == 1:
+            return
+        x = np.ascontiguousarray(parts.owned("x")[:, 0])
+        w = WORK_WEIGHT[parts.owned("kind")]
+        counts = np.array(self.comm.allgather(len(x)), np.int64)
+        allx = np.empty(counts.sum())
+        allw = np.empty(counts.sum())
+        displ = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        D = self.MPI.DOUBLE
+        self.comm.Allgatherv([x, D], [allx, (counts, displ), D])
+        self.comm.Allgatherv([np.ascontiguousarray(w), D], [allw, (counts, displ), D])
+        self.edges = balanced_edges(allx, allw, self.size, min_width)
+
+    # ---- migration
+    def migrate(self, parts: Particles) -> None:
+        """Send every owned particle to the rank whose strip holds it (any distance).
+
+        Ghosts are dropped; afterwards ``parts`` holds owned particles only.
+        """
+        if self.size == 1:
+            parts.n = parts.n_owned
+            return
+        no = parts.n_owned
+        dest = strip_owner(parts.x[:no, 0], self.edges)
+        order = np.argsort(dest, kind="stable")
+        scount = np.bincount(dest, minlength=self.size).astype(np.int64)
+        rcount = np.empty(self.size, np.int64)
+        self.comm.Alltoall(scount, rcount)
+        sdis = np.concatenate([[0], np.cumsum(scount)[:-1]])
+        rdis = np.concatenate([[0], np.cumsum(rcount)[:-1]])
+        nr = int(rcount.sum())
+        MPI = self.MPI
+        sid = np.ascontiguousarray(parts.id[:no][order])
+        skd = np.ascontiguousarray(parts.kind[:no][order])
+        sst = np.ascontiguousarray(parts.pack_state(order))
+        rid = np.empty(nr, np.int64)
+        rkd = np.empty(nr, np.int8)
+        rst = np.empty((nr, STATE_WIDTH))
+        self.comm.Alltoallv([sid, (scount, sdis), MPI.INT64_T], [rid, (rcount, rdis), MPI.INT64_T])
+        self.comm.Alltoallv([skd, (scount, sdis), MPI.INT8_T], [rkd, (rcount, rdis), MPI.INT8_T])
+        w = STATE_WIDTH
+        self.comm.Alltoallv([sst, (scount * w, sdis * w), MPI.DOUBLE],
+                            [rst, (rcount * w, rdis * w), MPI.DOUBLE])
+        parts.set_owned(rid, rkd, rst)
+
+    # ---- halo
+    def build_halo(self, parts: Particles, width: float) -> None:
+        """Append ghosts: owned particles of the neighbours within ``width`` of this strip.
+
+        Records which owned particles go to which neighbour, so that
+        :meth:`refresh_halo` sends only positions, velocities and deviators each step.
+        """
+        parts.n = parts.n_owned
+        if self.size == 1:
+            return
+        MPI = self.MPI
+        lo, hi = self.bounds
+        no = parts.n_owned
+        ml, mr = halo_masks(parts.x[:no, 0], lo, hi, width)
+        ml &= self.left != MPI.PROC_NULL
+        mr &= self.right != MPI.PROC_NULL
+        sidx = (np.flatnonzero(ml).astype(np.int64), np.flatnonzero(mr).astype(np.int64))
+        nsend = [len(sidx[0]), len(sidx[1])]
+        nrecv = [0, 0]
+        # counts: to left / from right, then to right / from left
+        nrecv[1] = self.comm.sendrecv(nsend[0], dest=self.left, source=self.right)
+        nrecv[0] = self.comm.sendrecv(nsend[1], dest=self.right, source=self.left)
+        nrecv = [n or 0 for n in nrecv]
+        total = no + nrecv[0] + nrecv[1]
+        parts.reserve(total)
+        starts = (no, no + nrecv[0])
+        reqs = []
+        keep = []
+        for side, (dst, src) in enumerate(((self.left, self.right), (self.right, self.left))):
+            # side 0: send to left, receive from right into slot block 1; side 1 the reverse
+            blk = 1 - side
+            idx = sidx[side]
+            sid = np.ascontiguousarray(parts.id[idx])
+            skd = np.ascontiguousarray(parts.kind[idx])
+            sm = np.ascontiguousarray(parts.m[idx])
+            keep += [sid, skd, sm]
+            a, b = starts[blk], starts[blk] + nrecv[blk]
+            reqs += [self.comm.Isend([sid, MPI.INT64_T], dest=dst, tag=10 + side),
+                     self.comm.Isend([skd, MPI.INT8_T], dest=dst, tag=20 + side),
+                     self.comm.Isend([sm, MPI.DOUBLE], dest=dst, tag=30 + side),
+                     self.comm.Irecv([parts.id[a:b], MPI.INT64_T], source=src, tag=10 + side),
+                     self.comm.Irecv([parts.kind[a:b], MPI.INT8_T], source=src, tag=20 + side),
+                     self.comm.Irecv([parts.m[a:b], MPI.DOUBLE], source=src, tag=30 + side)]
+        MPI.Request.Waitall(reqs)
+        parts.n = total
+        self._send_idx = sidx
+        self._send_buf = (np.empty((nsend[0], GHOST_WIDTH)), np.empty((nsend[1], GHOST_WIDTH)))
+        self._recv_buf = (np.empty((nrecv[0], GHOST_WIDTH)), np.empty((nrecv[1], GHOST_WIDTH)))
+        self._recv_start = starts
+        self.refresh_halo(parts)
+        # new ghosts start their displacement count where they are
+        parts.xref[no:total] = parts.x[no:total]
+
+    def refresh_halo(self, parts: Particles) -> None:
+        """Copy x, v, s and rho of the owners into the ghosts (one message each way per side)."""
+        if self.size == 1:
+            return
+        MPI = self.MPI
+        reqs = []
+        for side, (dst, src) in enumerate(((self.left, self.right), (self.right, self.left))):
+            _pack_ghost(self._send_idx[side], parts.x, parts.v, parts.s, parts.rho,
+                        self._send_buf[side])
+            blk = 1 - side
+            reqs.append(self.comm.Isend([self._send_buf[side], MPI.DOUBLE], dest=dst, tag=40 + side))
+            reqs.append(self.comm.Irecv([self._recv_buf[blk], MPI.DOUBLE], source=src, tag=40 + side))
+        MPI.Request.Waitall(reqs)
+        for blk in (0, 1):
+            _unpack_ghost(self._recv_start[blk], self._recv_buf[blk], parts.x, parts.v, parts.s,
+                          parts.rho)
+
+    # ---- reductions
+    def max2(self, a: float, b: float) -> tuple[float, float]:
+        """Global maxima of two numbers in one message."""
+        if self.size == 1:
+            return a, b
+        self._red[0], self._red[1] = a, b
+        self.comm.Allreduce([self._red[:2], self.MPI.DOUBLE], [self._red_out[:2], self.MPI.DOUBLE],
+                            op=self.MPI.MAX)
+        return float(self._red_out[0]), float(self._red_out[1])
+
+    def sum_array(self, a: np.ndarray) -> np.ndarray:
+        """Global element-wise sum of a float64 array."""
+        if self.size == 1:
+            return a.copy()
+        out = np.empty_like(a)
+        self.comm.Allreduce([a, self.MPI.DOUBLE], [out, self.MPI.DOUBLE], op=self.MPI.SUM)
+        return out
+
+    def max_array(self, a: np.ndarray) -> np.ndarray:
+        """Global element-wise maximum of a float64 array."""
+        if self.size == 1:
+            return a.copy()
+        out = np.empty_like(a)
+        self.comm.Allreduce([a, self.MPI.DOUBLE], [out, self.MPI.DOUBLE], op=self.MPI.MAX)
+        return out
+
+    def exscan(self, n: int) -> int:
+        """Exclusive prefix sum of ``n`` over ranks (0 on rank 0)."""
+        if self.size == 1:
+            return 0
+        v = self.comm.exscan(int(n))
+        return 0 if v is None else int(v)
+
+    def allsum_int(self, n: int) -> int:
+        """Global sum of an integer."""
+        return int(n) if self.size == 1 else int(self.comm.allreduce(int(n)))
+
+    def bcast(self, obj, root: int = 0):
+        """Broadcast a Python object from ``root``."""
+        return obj if self.size == 1 else self.comm.bcast(obj, root=root)
+
+    def gather_owned(self, parts: Particles, fields=("id", "kind", "x", "v", "rho", "p", "s")):
+        """Gather owned fields on every rank (tests and small diagnostics only)."""
+        out = {}
+        for f in fields:
+            a = getattr(parts, f)[: parts.n_owned]
+            out[f] = a.copy() if self.size == 1 else np.concatenate(self.comm.allgather(a))
+        return out
+
+    def abort(self, code: int = 1) -> None:
+        """End every rank (used on an uncaught error)."""
+        self.comm.Abort(code)
+
+
+def install_abort_hook(dist: Distributor) -> None:
+    """On an uncaught exception, print it with the rank and abort all ranks (no hang)."""
+    if dist.size == 1:
+        return
+
+    def hook(etype, value, tb):
+        sys.stderr.write(f"psph: rank {dist.rank}: uncaught error, aborting all ranks\n")
+        traceback.print_exception(etype, value, tb)
+        sys.stderr.flush()
+        dist.abort(1)
+
+    sys.excepthook = hook

@@ -1,0 +1,106 @@
+"""Diagnostics of the paper and a few more, reduced over ranks.
+
+- ``Ep`` = sum m y(t) / sum m y(0) and ``Ek`` = sum m |u|^2 / sum m g y(0) (no 1/2: the
+  paper's definitions), over granular particles;
+- ``runout``: front position, the largest x + d/2 over granular particles that touch at least
+  one other granular particle (a neighbour closer than h), so isolated particles thrown ahead
+  do not decide it; ``height``: the largest y + d/2 over the same particles;
+- ``max_speed`` over granular particles; ``dt``; ``imbalance`` of the decomposition.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+#: Registry: name -> (units, description).  Drives the output and docs/output.md.
+FIELDS = {
+    "step": ("-", "time-step count"),
+    "time": ("s", "physical time t"),
+    "tb": ("-", "dimensionless time t / sqrt(H0/g)"),
+    "Ek": ("-", "kinetic energy sum m|u|^2 / sum m g y(0) (paper's definition, no 1/2)"),
+    "Ep": ("-", "potential energy sum m y(t) / sum m y(0)"),
+    "runout": ("m", "front position: max x + d/2 over granular particles with a granular "
+                    "neighbour inside h"),
+    "height": ("m", "max y + d/2 over the same particles"),
+    "max_speed": ("m/s", "largest granular speed"),
+    "dt": ("s", "time step"),
+    "imbalance": ("-", "max over mean of the per-rank work (1 = balanced)"),
+}
+
+
+@nb.njit(cache=True)
+def local_reductions(n_owned, kind, m, x, v, nnb, sums, maxes):
+    """Fill ``sums`` = (sum m y, sum m |v|^2) and ``maxes`` = (front x, top y, max speed)."""
+    sums[0] = 0.0
+    sums[1] = 0.0
+    maxes[0] = -1e300
+    maxes[1] = -1e300
+    maxes[2] = 0.0
+    for i in range(n_owned):
+        if kind[i] != 0:
+            continue
+        sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+        sums[0] += m[i] * x[i, 1]
+        sums[1] += m[i] * sp2
+        if nnb[i] > 0:
+            if x[i, 0] > maxes[0]:
+                maxes[0] = x[i, 0]
+            if x[i, 1] > maxes[1]:
+                maxes[1] = x[i, 1]
+        sp = np.sqrt(sp2)
+        if sp > maxes[2]:
+            maxes[2] = sp
+
+
+class Diagnostics:
+    """Collects diagnostics records of a run (identical on every rank).
+
+    Parameters
+    ----------
+    sim : Simulation
+        The run; ``my0`` = sum m y(0) is taken from it at construction unless given.
+    my0 : float, optional
+        Normaliser sum m y(0) (from a restart file).
+    """
+
+    def __init__(self, sim, my0: float | None = None):
+        self.sim = sim
+        self._sums = np.zeros(2)
+        self._maxes = np.zeros(3)
+        self.records = {k: [] for k in FIELDS}
+        self.n_flushed = 0
+        if my0 is None:
+            self.measure()
+            my0 = float(self._gsum[0])
+        self.my0 = my0
+
+    def measure(self) -> dict:
+        """Reduce the current state; return one record (a dict over FIELDS)."""
+        sim = self.sim
+        p = sim.parts
+        local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.nnb, self._sums, self._maxes)
+        self._gsum = sim.dist.sum_array(self._sums)
+        gmax = sim.dist.max_array(self._maxes)
+        half = 0.5 * sim.cfg.sph.d
+        my0 = getattr(self, "my0", None) or float(self._gsum[0])
+        return {
+            "step": sim.step_count, "time": sim.t, "tb": sim.tb,
+            "Ek": self._gsum[1] / (my0 * sim.cfg.scene.g),
+            "Ep": self._gsum[0] / my0,
+            "runout": gmax[0] + half, "height": gmax[1] + half,
+            "max_speed": gmax[2], "dt": sim.dt, "imbalance": sim.dist.imbalance,
+        }
+
+    def record(self) -> dict:
+        """Measure and append a record."""
+        rec = self.measure()
+        for k, v in rec.items():
+            self.records[k].append(v)
+        return rec
+
+    def unflushed(self) -> dict:
+        """Records not yet written to the output, as arrays; marks them written."""
+        k0 = self.n_flushed
+        out = {k: np.asarray(v[k0:]) for k, v in self.records.items()}
+        self.n_flushed = len(self.records["step"])
+        return out

@@ -1,0 +1,149 @@
+"""The run loop: scene -> decomposition -> steps, with diagnostics, snapshots and progress."""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from . import scene as scene_mod
+from .config import Config
+from .decomposition import Distributor
+from .diagnostics import Diagnostics
+from .integrator import PHASES, Simulation
+from .io import Output
+
+
+def initial_share(cfg: Config, dist: Distributor):
+    """This rank's block of the built scene (ownership is settled by the first migration)."""
+    sc = scene_mod.build(cfg)
+    blocks = np.array_split(np.arange(len(sc.ids)), dist.size)[dist.rank]
+    return sc.ids[blocks], sc.kind[blocks], sc.state[blocks]
+
+
+def fmt_seconds(s: float) -> str:
+    """Format seconds as 1h02m03s / 2m03s / 3.4s."""
+    if not math.isfinite(s):
+        return "?"
+    if s < 60:
+        return f"{s:.1f}s"
+    m, sec = divmod(int(s), 60)
+    h, m = divmod(m, 60)
+    return f"{h}h{m:02d}m{sec:02d}s" if h else f"{m}m{sec:02d}s"
+
+
+def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = False,
+        sim: Simulation | None = None) -> dict:
+    """Run a scene to ``time.tb_end`` (or ``time.max_steps``).
+
+    Parameters
+    ----------
+    cfg : Config
+        Resolved configuration.
+    dist : Distributor
+        Decomposition.
+    output_path : str or None
+        HDF5 file to write; None writes nothing (tests, benchmarks).
+    quiet : bool
+        Suppress progress lines.
+    sim : Simulation, optional
+        A prepared simulation (restart); default builds the scene.
+
+    Returns
+    -------
+    dict
+        Summary: steps, wall time, final diagnostics, seconds per phase (mean over ranks).
+    """
+    say = (lambda *a: print(*a, flush=True)) if dist.rank == 0 and not quiet else (lambda *a: None)
+    t_start = time.perf_counter()
+    if sim is None:
+        ids, kind, state = initial_share(cfg, dist)
+        sim = Simulation(cfg, dist, ids, kind, state)
+    diag = Diagnostics(sim)
+    n_total = dist.allsum_int(sim.parts.n_owned)
+    n_gran = dist.allsum_int(int(np.count_nonzero(sim.parts.owned("kind") == 0)))
+    say(f"psph: {n_gran} granular + {n_total - n_gran} boundary particles on {dist.size} "
+        f"rank(s); d = {cfg.sph.d:g} m, h = {cfg.h:g} m, Cs = {cfg.sph.cs:g} m/s, "
+        f"dt = {sim.dt:.3g} s, t_b end = {cfg.time.tb_end:g}")
+    out = Output(output_path, dist, cfg.to_toml(), diag.my0) if output_path else None
+    snap_every = cfg.output.snapshot_every_tb
+    tb_end, max_steps = cfg.time.tb_end, cfg.time.max_steps
+    steps0 = sim.step_count
+    t_loop = time.perf_counter()
+    last_print = t_loop
+    diag.record()
+    if out:
+        out.write_snapshot(sim)
+        sim.timers.lap("output")
+    next_snap = snap_every
+    eps = 1e-12
+    while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
+        sim.step()
+        done_snap = sim.tb >= next_snap - eps
+        if (sim.step_count % cfg.time.diag_every == 0) or done_snap:
+            sim.timers.reset_clock()
+            diag.record()
+            sim.timers.lap("diagnostics")
+        if done_snap and out:
+            out.append_diagnostics(diag.unflushed())
+            out.write_snapshot(sim)
+            sim.timers.lap("output")
+        while sim.tb >= next_snap - eps:
+            next_snap += snap_every
+        now = time.perf_counter()
+        if now - last_print >= cfg.time.progress_s:
+            last_print = now
+            el = now - t_loop
+            nsteps = sim.step_count - steps0
+            rate = nsteps * n_total / el if el > 0 else 0.0
+            frac = sim.tb / tb_end
+            eta = el * (1 - frac) / frac if frac > 0 else float("inf")
+            say(f"  t_b {sim.tb:6.3f}/{tb_end:g}  step {sim.step_count:8d}  dt {sim.dt:.3g} s  "
+                f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
+    if diag.records["step"][-1] != sim.step_count:
+        diag.record()
+    if out:
+        out.append_diagnostics(diag.unflushed())
+        last_tb = out.f["snapshots"][sorted(out.f["snapshots"])[-1]].attrs["tb"]
+        if last_tb < sim.tb - eps:
+            out.write_snapshot(sim)
+        out.close()
+    wall = time.perf_counter() - t_start
+    loop = time.perf_counter() - t_loop
+    phases = dist.sum_array(np.array([sim.timers.t[k] for k in PHASES])) / dist.size
+    final = {k: v[-1] for k, v in diag.records.items()}
+    nsteps = sim.step_count - steps0
+    summary = {
+        "steps": nsteps, "wall_s": wall, "loop_s": loop, "n_particles": n_total,
+        "n_granular": n_gran, "particle_steps_per_s": nsteps * n_total / loop if loop else 0.0,
+        "final": final, "phases": dict(zip(PHASES, phases)),
+        "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
+    }
+    if dist.rank == 0 and not quiet:
+        print_summary(cfg, summary, output_path)
+    return summary
+
+
+def print_summary(cfg: Config, s: dict, output_path) -> None:
+    """One screen: steps, wall time, runout, final height, time per phase."""
+    f = s["final"]
+    L0, H0 = cfg.scene.length, cfg.scene.height
+    lines = [
+        "psph: done",
+        f"  steps {s['steps']}  wall {fmt_seconds(s['wall_s'])}  "
+        f"({s['particle_steps_per_s']:.3g} particle-steps/s over {s['n_particles']} particles)",
+        f"  t_b {f['tb']:.3f}   runout {f['runout'] * 1e3:.2f} mm  "
+        f"((L - L0)/L0 = {(f['runout'] - L0) / L0:.3f})   final height {f['height'] * 1e3:.2f} mm "
+        f"(H/H0 = {f['height'] / H0:.3f})",
+        f"  Ep {f['Ep']:.4f}  Ek {f['Ek']:.3g}  max speed {f['max_speed']:.3g} m/s  "
+        f"list rebuilds {s['rebuilds']}  rebalances {s['rebalances']}  imbalance {f['imbalance']:.3f}",
+        "  time per phase (mean over ranks):",
+    ]
+    tot = sum(s["phases"].values()) or 1.0
+    for k, v in s["phases"].items():
+        lines.append(f"    {k:<13s} {v:9.2f} s  {100 * v / tot:5.1f} %")
+    if output_path:
+        lines.append(f"  output: {output_path}")
+    print("\n".join(lines), flush=True)
+    sys.stdout.flush()

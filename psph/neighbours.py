@@ -1,0 +1,127 @@
+"""Neighbour search: cell lists feeding Verlet lists with a skin, rows sorted by particle id.
+
+A list holds, for every particle (owned and ghost), the other particles within
+``rc = h + skin``.  It stays valid while no particle has moved more than ``skin/2`` since it
+was built.  Each row is sorted by global particle id, so every SPH sum runs in the same order
+whatever the decomposition: that is what makes 1-, 2- and 4-rank runs bitwise identical.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+
+@nb.njit(cache=True)
+def _cell_sort(x, n, xmin, ymin, inv_cell, ncx, ncy, cell_of, cell_start, order):
+    for c in range(ncx * ncy + 1):
+        cell_start[c] = 0
+    for i in range(n):
+        cx = int((x[i, 0] - xmin) * inv_cell)
+        cy = int((x[i, 1] - ymin) * inv_cell)
+        cx = min(max(cx, 0), ncx - 1)
+        cy = min(max(cy, 0), ncy - 1)
+        c = cy * ncx + cx
+        cell_of[i] = c
+        cell_start[c + 1] += 1
+    for c in range(ncx * ncy):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    for i in range(n):
+        c = cell_of[i]
+        order[fill[c]] = i
+        fill[c] += 1
+
+
+@nb.njit(cache=True)
+def _count_or_fill(x, ids, n, rc2, ncx, ncy, cell_of, cell_start, order, offsets, nbr, fill):
+    total = 0
+    for i in range(n):
+        start = offsets[i]
+        c = cell_of[i]
+        cx = c % ncx
+        cy = c // ncx
+        cnt = 0
+        for oy in range(-1, 2):
+            yy = cy + oy
+            if yy < 0 or yy >= ncy:
+                continue
+            for ox in range(-1, 2):
+                xx = cx + ox
+                if xx < 0 or xx >= ncx:
+                    continue
+                cc = yy * ncx + xx
+                for k in range(cell_start[cc], cell_start[cc + 1]):
+                    j = order[k]
+                    if j == i:
+                        continue
+                    dx = x[i, 0] - x[j, 0]
+                    dy = x[i, 1] - x[j, 1]
+                    if dx * dx + dy * dy < rc2:
+                        if fill:
+                            # insertion into the row, kept sorted by global id
+                            p = start + cnt
+                            while p > start and ids[nbr[p - 1]] > ids[j]:
+                                nbr[p] = nbr[p - 1]
+                                p -= 1
+                            nbr[p] = j
+                        cnt += 1
+        if not fill:
+            offsets[i + 1] = cnt
+        total += cnt
+    if not fill:
+        offsets[0] = 0
+        for i in range(n):
+            offsets[i + 1] += offsets[i]
+    return total
+
+
+class NeighbourList:
+    """Verlet neighbour lists in CSR form, reusing their buffers between rebuilds.
+
+    Parameters
+    ----------
+    rc : float
+        List radius h + skin, m.
+    """
+
+    def __init__(self, rc: float):
+        self.rc = float(rc)
+        self.offsets = np.zeros(1, np.int64)
+        self.nbr = np.zeros(0, np.int64)
+        self._cell_of = np.zeros(0, np.int64)
+        self._order = np.zeros(0, np.int64)
+        self._cell_start = np.zeros(1, np.int64)
+
+    def build(self, x: np.ndarray, ids: np.ndarray) -> None:
+        """Rebuild the lists for positions ``x`` (n, 2) with global ids ``ids`` (n,).
+
+        Rows are sorted by ``ids``; a particle is never its own neighbour.
+        """
+        n = x.shape[0]
+        if self._cell_of.shape[0] < n:
+            cap = int(n * 1.25) + 16
+            self._cell_of = np.empty(cap, np.int64)
+            self._order = np.empty(cap, np.int64)
+        if self.offsets.shape[0] < n + 1:
+            self.offsets = np.zeros(int(n * 1.25) + 17, np.int64)
+        if n == 0:
+            self.offsets[0] = 0
+            return
+        xmin, ymin = x[:, 0].min(), x[:, 1].min()
+        ncx = int((x[:, 0].max() - xmin) / self.rc) + 1
+        ncy = int((x[:, 1].max() - ymin) / self.rc) + 1
+        if self._cell_start.shape[0] < ncx * ncy + 1:
+            self._cell_start = np.zeros(int(ncx * ncy * 1.25) + 2, np.int64)
+        inv = 1.0 / self.rc
+        _cell_sort(x, n, xmin, ymin, inv, ncx, ncy, self._cell_of, self._cell_start, self._order)
+        rc2 = self.rc * self.rc
+        total = _count_or_fill(x, ids, n, rc2, ncx, ncy, self._cell_of, self._cell_start,
+                               self._order, self.offsets, self.nbr, False)
+        if self.nbr.shape[0] < total:
+            self.nbr = np.empty(int(total * 1.25) + 16, np.int64)
+        _count_or_fill(x, ids, n, rc2, ncx, ncy, self._cell_of, self._cell_start, self._order,
+                       self.offsets, self.nbr, True)
+
+    def row(self, i: int) -> np.ndarray:
+        """Neighbours of particle ``i`` (local indices), sorted by global id."""
+        return self.nbr[self.offsets[i]:self.offsets[i + 1]]

@@ -1,0 +1,143 @@
+"""Scene construction: the granular column on a lattice and walls of boundary particles.
+
+Geometry (docs/model.md, "Scene"): the column occupies [0, L0] x [0, H0]; the floor's top
+is y = 0 and runs from x = 0 to the floor length; a left wall's face is x = 0, a right wall's
+(a gate that stays) x = L0.  Boundary particles sit on the same lattice spacing d outside the
+walls, ``wall_layers`` deep.  The particle mass is calibrated so that summation density on
+the interior of the initial lattice equals rho0 exactly (departure D2 in docs/model.md).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import Config
+from .kernels import kernel_constants, w_f
+from .particles import STATE_WIDTH
+
+GRANULAR, BOUNDARY = 0, 1
+
+
+@dataclass
+class Scene:
+    """A built scene: global particle arrays and the constants they imply.
+
+    Attributes
+    ----------
+    ids, kind : ndarray
+        Global ids (0..N-1, granular first) and kinds.
+    state : ndarray
+        Packed float state (N, STATE_WIDTH), see :mod:`psph.particles`.
+    mass : float
+        Particle mass per unit thickness, kg/m.
+    """
+
+    ids: np.ndarray
+    kind: np.ndarray
+    state: np.ndarray
+    mass: float
+
+    @property
+    def n_granular(self) -> int:
+        """Number of granular particles."""
+        return int(np.count_nonzero(self.kind == GRANULAR))
+
+
+def lattice_points(nx: int, ny: int, d: float, lattice: str) -> np.ndarray:
+    """Points of an ``nx`` by ``ny`` lattice of spacing ``d`` filling [0, nx d] x [0, ..].
+
+    Square: cell centres ((i + 1/2) d, (j + 1/2) d).  Hexagonal: rows d sqrt(3)/2 apart,
+    odd rows shifted by d/2.
+    """
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
+    if lattice == "square":
+        px, py = (i + 0.5) * d, (j + 0.5) * d
+    else:
+        dy = d * math.sqrt(3.0) / 2.0
+        px = (i + 0.5 + 0.5 * (j % 2)) * d
+        py = (j + 0.5) * dy
+        keep = ~((j % 2 == 1) & (i == nx - 1))  # odd rows hold nx - 1 particles
+        return np.column_stack([px[keep], py[keep]]).astype(np.float64)
+    return np.column_stack([px.ravel(), py.ravel()]).astype(np.float64)
+
+
+def lattice_kernel_sum(h: float, d: float, cf: float, lattice: str) -> float:
+    """Sum of W_f over an infinite lattice around one site, self included (1/m^2)."""
+    k = int(math.ceil(h / d)) + 2
+    pts = lattice_points(2 * k + 1, 2 * k + 1, d, lattice)
+    mid = pts[np.argmin(np.hypot(*(pts - pts.mean(axis=0)).T))]
+    r = np.hypot(*(pts - mid).T)
+    return float(sum(w_f(float(ri), h, cf) for ri in r))
+
+
+def initial_density(cfg: Config, pos: np.ndarray) -> np.ndarray:
+    """Initial density giving the column's hydrostatic (geostatic) pressure through (5).
+
+    P0 = rho0 g (H0 - y) inside the column's footprint (walls included), 0 elsewhere, and
+    rho = rho0 (1 + P0/B).  Used by the continuity equation; summation density ignores it.
+    """
+    sc = cfg.scene
+    b = cfg.rho0 * cfg.sph.cs ** 2
+    d = cfg.sph.d
+    inside = (pos[:, 0] > -sc.wall_layers * d - 1e-12) & \
+             (pos[:, 0] < sc.length + sc.wall_layers * d + 1e-12)
+    p0 = np.where(inside, cfg.rho0 * sc.g * np.clip(sc.height - pos[:, 1], 0.0, None), 0.0)
+    return cfg.rho0 * (1.0 + p0 / b)
+
+
+def build(cfg: Config) -> Scene:
+    """Build the initial particles of a scene.
+
+    Parameters
+    ----------
+    cfg : Config
+        Resolved configuration.
+
+    Returns
+    -------
+    Scene
+    """
+    sc, d = cfg.scene, cfg.sph.d
+    nl = sc.wall_layers
+    walls = set(sc.walls)
+    nx = max(1, round(sc.length / d))
+    if sc.lattice == "square":
+        ny = max(1, round(sc.height / d))
+    else:
+        ny = max(1, round(sc.height / (d * math.sqrt(3.0) / 2.0)))
+    col = lattice_points(nx, ny, d, sc.lattice)
+
+    fl = cfg.floor_length
+    if "right" in walls:
+        fl = max(fl, sc.length)
+    nfx = round(fl / d)
+    i0 = -nl if "left" in walls else 0
+    i1 = nfx + (nl if "right" in walls else 0)
+    bnd = []
+    fi, fk = np.meshgrid(np.arange(i0, i1), np.arange(nl), indexing="xy")
+    bnd.append(np.column_stack([(fi.ravel() + 0.5) * d, -(fk.ravel() + 0.5) * d]))
+    nwy = round(1.2 * sc.height / d) + 1
+    wj, wk = np.meshgrid(np.arange(nwy), np.arange(nl), indexing="xy")
+    if "left" in walls:
+        bnd.append(np.column_stack([-(wk.ravel() + 0.5) * d, (wj.ravel() + 0.5) * d]))
+    if "right" in walls:
+        bnd.append(np.column_stack([sc.length + (wk.ravel() + 0.5) * d,
+                                    (wj.ravel() + 0.5) * d]))
+    bnd = np.concatenate(bnd)
+
+    cf, _ = kernel_constants(cfg.h, cfg.sph.kernel)
+    mass = cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, sc.lattice)
+
+    pos = np.concatenate([col, bnd])
+    n = pos.shape[0]
+    state = np.zeros((n, STATE_WIDTH))
+    state[:, 0:2] = pos
+    state[:, 9:11] = pos
+    state[:, 11] = mass
+    state[:, 12] = initial_density(cfg, pos)
+    state[:, 13] = state[:, 12]
+    kind = np.concatenate([np.full(len(col), GRANULAR, np.int8),
+                           np.full(len(bnd), BOUNDARY, np.int8)])
+    return Scene(ids=np.arange(n, dtype=np.int64), kind=kind, state=state, mass=mass)

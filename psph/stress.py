@@ -1,0 +1,111 @@
+"""Constitutive models: equation of state (5), hypoplastic deviator (4)/(17), Drucker-Prager
+constants (8) and stress relaxation (7).
+
+Tension is positive, sigma = -P delta + s (3), with 2-D (plane-strain, in-plane) tensors as in
+the paper: e = eps - I1/2 delta, J2 = s:s/2.  Stress components are stored as (xx, yy, xy).
+All functions are pure numba functions; docs/model.md maps each to its equation.
+"""
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+#: Deviator choices (material.deviator), as integer codes for the kernels.
+DEVIATOR_CODES = {"implicit": 0, "explicit": 1, "paper": 2}
+
+
+def dp_constants(phi_deg: float, cohesion: float) -> tuple[float, float]:
+    """Drucker-Prager constants (8), the plane-strain match to Mohr-Coulomb.
+
+    Parameters
+    ----------
+    phi_deg : float
+        Friction angle, degrees.
+    cohesion : float
+        Cohesion c, Pa.
+
+    Returns
+    -------
+    tuple of float
+        ``(alpha_phi, k_c)`` with alpha_phi = tan(phi)/sqrt(9 + 12 tan^2 phi) and
+        k_c = 3c/sqrt(9 + 12 tan^2 phi).
+    """
+    t = math.tan(math.radians(phi_deg))
+    root = math.sqrt(9.0 + 12.0 * t * t)
+    return t / root, 3.0 * cohesion / root
+
+
+@nb.njit(cache=True, inline="always")
+def pressure(rho, rho0, b):
+    """Equation of state (5): P = B (rho/rho0 - 1) for rho > rho0, else 0."""
+    if rho > rho0:
+        return b * (rho / rho0 - 1.0)
+    return 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def hypoplastic_deviator(sxx, syy, sxy, exx, eyy, exy, p, c0, eta, code, lam_max):
+    """Stationary hypoplastic deviator (4), explicit in s as in (17).
+
+    Parameters
+    ----------
+    sxx, syy, sxy : float
+        Deviator of the previous step (enters s:e of the denominator).
+    exx, eyy, exy : float
+        Strain-rate tensor eps = (grad u + grad u^T)/2, 1/s.
+    p : float
+        Pressure P >= 0, Pa.
+    c0, eta : float
+        Model constant c0 and regulariser eta of (4).
+    lam_max : float
+        Ceiling on lambda = |s|/|e| (Pa s) that keeps the explicit step stable (departure
+        D7 in docs/model.md); 0 means none.
+    code : int
+        0 ('implicit'): s = lambda e with lambda > 0 solving (4) with s:e = lambda e:e and
+        |P I1| in the denominator, lambda (lambda e:e + P|I1| + eta) = 4 c0 P^2, whose
+        positive root always exists (s:e >= 0, dissipative);
+        1 ('explicit'): s = c0 4P^2 / (|s_old:e - P I1| + eta) e, (17) with the same sign;
+        2 ('paper'): s = -c0 4P^2 / (s_old:e - P I1 + eta) e as printed in (17).
+
+    Returns
+    -------
+    tuple of float
+        New (sxx, syy, sxy), before the relaxation (7).
+    """
+    i1 = exx + eyy
+    dxx = exx - 0.5 * i1
+    dyy = eyy - 0.5 * i1
+    se = sxx * dxx + syy * dyy + 2.0 * sxy * exy
+    num = c0 * 4.0 * p * p
+    if code == 0:
+        ee = dxx * dxx + dyy * dyy + 2.0 * exy * exy
+        b = p * abs(i1) + eta
+        # positive root of ee lam^2 + b lam - num = 0, in the form free of cancellation
+        lam = 2.0 * num / (b + math.sqrt(b * b + 4.0 * ee * num))
+    elif code == 1:
+        lam = num / (abs(se - p * i1) + eta)
+    else:
+        den = se - p * i1 + eta
+        lam = -num / den if den != 0.0 else 0.0
+    if lam_max > 0.0:
+        lam = min(lam, lam_max) if lam > 0.0 else max(lam, -lam_max)
+    return lam * dxx, lam * dyy, lam * exy
+
+
+@nb.njit(cache=True, inline="always")
+def relax(sxx, syy, sxy, p, alpha, kc, eta, n_i1):
+    """Drucker-Prager stress relaxation (7) with the sign of I_sigma1 = -n P resolved.
+
+    If sqrt(J2) > n alpha P + k_c, scale s by (n alpha P + k_c) / sqrt(J2 + eta); the
+    pressure is left unchanged and a state inside the surface is returned as it is.
+    ``n_i1`` is 2 for the paper's in-plane invariant I_sigma1 = sigma_xx + sigma_yy and 3
+    for the trace of the plane-strain stress (sigma_zz = -P), the invariant for which the
+    constants (8) match Mohr-Coulomb (departure D8).
+    """
+    j2 = 0.5 * (sxx * sxx + syy * syy) + sxy * sxy
+    lim = n_i1 * alpha * p + kc
+    if math.sqrt(j2) > lim:
+        r = lim / math.sqrt(j2 + eta)
+        return sxx * r, syy * r, sxy * r
+    return sxx, syy, sxy

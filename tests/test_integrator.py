@@ -1,0 +1,62 @@
+"""Time stepping on one rank: a column held by walls stays at rest; a release run is sane."""
+import numpy as np
+import pytest
+
+from psph import scene
+from psph.integrator import Simulation
+
+from conftest import serial_dist
+
+
+def make_sim(cfg):
+    sc = scene.build(cfg)
+    return Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.state)
+
+
+def granular(sim, name):
+    p = sim.parts
+    return getattr(p, name)[: p.n_owned][p.kind[: p.n_owned] == 0]
+
+
+def test_column_held_by_walls_stays_at_rest(small_cfg):
+    cfg = small_cfg("scene.walls=[\"left\", \"right\", \"floor\"]")
+    sim = make_sim(cfg)
+    y0 = granular(sim, "x")[:, 1].copy()
+    vmax = 0.0
+    for _ in range(4000):
+        sim.step()
+        vmax = max(vmax, sim.vmax)
+    ref = np.sqrt(cfg.scene.g * cfg.scene.height)
+    x = granular(sim, "x")
+    assert sim.tb > 1.0
+    assert vmax < 0.1 * ref, f"max speed {vmax:.3g} m/s"
+    assert x[:, 1].min() > 0.0                                       # nobody through the floor
+    assert abs(x[:, 1].max() - y0.max()) < 0.02 * cfg.scene.height   # the top stays put
+    assert np.isfinite(x).all()
+
+
+def test_release_run_loses_potential_energy(small_cfg):
+    cfg = small_cfg()
+    sim = make_sim(cfg)
+    m, y0 = granular(sim, "m"), granular(sim, "x")[:, 1].copy()
+    for _ in range(2500):
+        sim.step()
+    x, v = granular(sim, "x"), granular(sim, "v")
+    ep = (m * x[:, 1]).sum() / (m * y0).sum()
+    assert np.isfinite(x).all() and np.isfinite(v).all()
+    assert np.isfinite(sim.parts.p[: sim.parts.n]).all()
+    assert ep < 0.99
+    assert x[:, 0].max() > cfg.scene.length + 4 * cfg.sph.d  # the front has moved out
+    assert np.all(x[:, 0] > -0.5 * cfg.sph.d)            # nobody through the left wall
+
+
+@pytest.mark.parametrize("overrides", [
+    ("material.deviator=\"paper\"",),
+    ("sph.density=\"summation\"", "scene.lattice=\"square\""),
+    ("sph.gradient_kernel=\"paper\"", "sph.gradient_correction=\"all\""),
+])
+def test_paper_variants_run(small_cfg, overrides):
+    sim = make_sim(small_cfg(*overrides))
+    for _ in range(200):
+        sim.step()
+    assert np.isfinite(granular(sim, "x")).all()

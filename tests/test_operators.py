@@ -1,0 +1,150 @@
+"""SPH sums: gradients of linear fields, momentum conservation, signs of the pair forces."""
+import numpy as np
+import pytest
+
+from psph import operators as ops
+from psph.kernels import dw_f, dw_g, kernel_constants
+from psph.neighbours import NeighbourList
+from psph.scene import lattice_kernel_sum
+
+from conftest import lattice_cloud
+
+D, RHO0 = 1.0, 1.0
+
+
+def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1):
+    h = h_over_d * D
+    cf, cg = kernel_constants(h, variant)
+    if gk == 1:
+        cg = cf
+    n = len(x)
+    m = np.full(n, RHO0 / lattice_kernel_sum(h, D, cf, lattice))
+    nl = NeighbourList(h * 1.2)
+    nl.build(x, np.arange(n, dtype=np.int64))
+    return h, cf, cg, m, nl
+
+
+def interior(x, margin):
+    lo, hi = x.min(axis=0) + margin, x.max(axis=0) - margin
+    return np.flatnonzero(np.all((x > lo) & (x < hi), axis=1))
+
+
+def lattice_moment(h, cg, m, lattice, gk):
+    """M_xx of sum_j S_j grad W_ij (x) x_ji on the infinite lattice (S_j = m/rho0)."""
+    pts = lattice_cloud(11, 11, D, lattice)
+    mid = pts[np.argmin(np.hypot(*(pts - pts.mean(0)).T))]
+    dwf = dw_f if gk == 1 else dw_g
+    tot = 0.0
+    for p in pts:
+        r = np.hypot(*(mid - p))
+        if 0 < r < h:
+            tot += m / RHO0 * (-dwf(r, h, cg) / r) * (mid - p)[0] ** 2
+    return tot
+
+
+@pytest.mark.parametrize("lattice", ["hex", "square"])
+@pytest.mark.parametrize("gk, variant", [(1, "normalised"), (0, "normalised"), (0, "paper")])
+def test_gradient_of_linear_field(lattice, gk, variant):
+    x = lattice_cloud(13, 13, D, lattice)
+    n = len(x)
+    h, cf, cg, m, nl = setup(x, lattice=lattice, variant=variant, gk=gk)
+    rho = np.full(n, RHO0)
+    A = np.array([[0.3, -1.2], [0.7, 0.25]])
+    v = x @ A.T + 5.0
+    minv = np.zeros((n, 3))
+    inner = interior(x, 1.5 * h)
+    mm = lattice_moment(h, cg, m[0], lattice, gk)
+    for enabled in (True, False):
+        ops.correction(n, x, m, rho, nl.offsets, nl.nbr, h, cg, gk, enabled, minv)
+        for i in inner:
+            lxx, lxy, lyx, lyy = ops.velocity_gradient(i, x, v, m, rho, minv, nl.offsets,
+                                                       nl.nbr, h, cg, gk)
+            got = np.array([[lxx, lxy], [lyx, lyy]])
+            if enabled:
+                np.testing.assert_allclose(got, A, atol=1e-12)      # corrected: exact
+            else:
+                np.testing.assert_allclose(got, mm * A, atol=1e-12)  # scaled by the moment
+    # the uncorrected scale factors quoted in docs/model.md
+    expected = {("hex", 1, "normalised"): 1.293, ("square", 1, "normalised"): 0.902,
+                ("hex", 0, "normalised"): 0.187, ("square", 0, "normalised"): 0.130,
+                ("hex", 0, "paper"): 0.387, ("square", 0, "paper"): 0.270}
+    assert mm == pytest.approx(expected[(lattice, gk, variant)], abs=1e-3)
+
+
+def random_state(n, seed):
+    rng = np.random.default_rng(seed)
+    v = rng.normal(0, 0.1, (n, 2))
+    rho = RHO0 * (1 + rng.uniform(-0.01, 0.02, n))
+    s = rng.normal(0, 0.01, (n, 3))
+    return v, rho, s
+
+
+@pytest.mark.parametrize("corr", [False, True])
+@pytest.mark.parametrize("gk", [0, 1])
+def test_pair_forces_sum_to_zero(corr, gk):
+    x = lattice_cloud(12, 12, D, "hex", jitter=0.15, seed=1)
+    n = len(x)
+    h, cf, cg, m, nl = setup(x, gk=gk)
+    v, rho, s = random_state(n, 2)
+    kind = np.zeros(n, np.int8)
+    p = np.maximum(rho / RHO0 - 1.0, 0.0) * 400.0
+    minv = np.zeros((n, 3))
+    ops.correction(n, x, m, rho, nl.offsets, nl.nbr, h, cg, gk, corr, minv)
+    acc = np.zeros((n, 2))
+    ops.acceleration(n, x, v, m, rho, p, s, kind, minv, nl.offsets, nl.nbr, h, cg, gk, corr,
+                     0.5, 20.0, 0.001, -9.81, acc)
+    total = (m[:, None] * acc).sum(axis=0)
+    scale = np.abs(m[:, None] * acc).sum()
+    np.testing.assert_allclose(total, [0.0, -9.81 * m.sum()], atol=1e-13 * scale)
+
+
+def two_particles(r, v_rel=0.0, rho=1.01):
+    x = np.array([[0.0, 0.0], [r, 0.0]])
+    v = np.array([[v_rel / 2, 0.0], [-v_rel / 2, 0.0]])
+    h, cf, cg, m, nl = setup(x)
+    rhoa = np.full(2, rho * RHO0)
+    p = np.maximum(rhoa / RHO0 - 1.0, 0.0) * 400.0
+    acc = np.zeros((2, 2))
+    ops.acceleration(2, x, v, m, rhoa, p, np.zeros((2, 3)), np.zeros(2, np.int8), np.zeros((2, 3)),
+                     nl.offsets, nl.nbr, h, cg, 1, False, 0.1, 20.0, 0.001, 0.0, acc)
+    return acc
+
+
+def test_two_particles_pressed_together_repel():
+    acc = two_particles(0.8)
+    assert acc[0, 0] < 0 < acc[1, 0]            # pushed apart along the line
+    assert acc[0, 1] == 0 and acc[1, 1] == 0
+
+
+def test_artificial_viscosity_only_on_approach():
+    approach = two_particles(0.8, v_rel=+0.5, rho=0.99)    # P = 0: viscosity alone
+    recede = two_particles(0.8, v_rel=-0.5, rho=0.99)
+    assert approach[0, 0] < 0 < approach[1, 0]    # decelerates the approach
+    assert np.all(recede == 0.0)
+
+
+def test_density_summation_is_rho0_on_the_lattice():
+    x = lattice_cloud(11, 11, D, "hex")
+    n = len(x)
+    h, cf, cg, m, nl = setup(x)
+    rho = np.zeros(n)
+    nnb = np.zeros(n, np.int64)
+    ops.density(n, x, m, np.zeros(n, np.int8), nl.offsets, nl.nbr, h, cf, rho, nnb)
+    inner = interior(x, 1.5 * h)
+    np.testing.assert_allclose(rho[inner], RHO0, rtol=1e-13)
+    assert np.all(nnb[inner] == 6)
+
+
+def test_continuity_rate_of_uniform_compression():
+    # u = -k x compresses at rate 2k: d rho/dt = rho M_xx (2k) for the scaled gradient
+    x = lattice_cloud(11, 11, D, "hex")
+    n = len(x)
+    h, cf, cg, m, nl = setup(x)
+    k = 0.01
+    v = -k * (x - x.mean(axis=0))
+    drho = np.zeros(n)
+    ops.density_rate(n, x, v, m, np.zeros(n, np.int8), nl.offsets, nl.nbr, h, cg, 1, drho,
+                     np.zeros(n, np.int64))
+    mm = lattice_moment(h, cg, m[0], "hex", 1)
+    inner = interior(x, 1.5 * h)
+    np.testing.assert_allclose(drho[inner], RHO0 * mm * 2 * k, rtol=1e-12)

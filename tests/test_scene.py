@@ -1,0 +1,34 @@
+"""Scene construction: counts, spacing, mass calibration, geostatic initial density."""
+import numpy as np
+import pytest
+
+from psph import scene
+
+
+@pytest.mark.parametrize("lattice", ["hex", "square"])
+def test_column_and_walls(small_cfg, lattice):
+    cfg = small_cfg(f"scene.lattice=\"{lattice}\"", "scene.walls=[\"left\", \"right\", \"floor\"]")
+    sc = scene.build(cfg)
+    x = sc.state[:, 0:2]
+    g = sc.kind == scene.GRANULAR
+    d = cfg.sph.d
+    assert np.all(x[g, 0] > 0) and np.all(x[g, 0] < cfg.scene.length)
+    assert np.all(x[g, 1] > 0) and np.all(x[g, 1] < cfg.scene.height)
+    assert np.all((x[~g, 1] < 0) | (x[~g, 0] < 0) | (x[~g, 0] > cfg.scene.length))
+    dist = np.hypot(*(x[:, None] - x[None, :]).transpose(2, 0, 1)) + np.eye(len(x)) * 1e9
+    assert dist.min() >= 0.999 * d / 2 * (1 if lattice == "hex" else 2)
+    assert len(np.unique(sc.ids)) == len(sc.ids)
+    assert sc.n_granular == g.sum()
+
+
+def test_geostatic_density(small_cfg):
+    cfg = small_cfg()
+    sc = scene.build(cfg)
+    x, rho = sc.state[:, 0:2], sc.state[:, 12]
+    g = sc.kind == scene.GRANULAR
+    b = cfg.rho0 * cfg.sph.cs ** 2
+    p = b * (rho / cfg.rho0 - 1)
+    np.testing.assert_allclose(p[g], cfg.rho0 * cfg.scene.g * (cfg.scene.height - x[g, 1]),
+                               rtol=1e-9)
+    far = x[:, 0] > 2 * cfg.scene.length
+    assert np.all(p[far] == 0)

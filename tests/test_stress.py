@@ -1,0 +1,76 @@
+"""Equation of state (5), hypoplastic deviator (4)/(17), Drucker-Prager (7)-(8)."""
+import math
+
+import numpy as np
+import pytest
+
+from psph.stress import DEVIATOR_CODES, dp_constants, hypoplastic_deviator, pressure, relax
+
+RHO0, B = 1722.5, 1722.5 * 20.0 ** 2
+
+
+def test_eos_both_branches():
+    assert pressure(RHO0 * 1.01, RHO0, B) == pytest.approx(B * 0.01)
+    assert pressure(RHO0, RHO0, B) == 0.0
+    assert pressure(RHO0 * 0.9, RHO0, B) == 0.0
+
+
+def test_dp_constants_values():
+    a, k = dp_constants(28.0, 0.0)
+    t = math.tan(math.radians(28.0))
+    assert a == pytest.approx(t / math.sqrt(9 + 12 * t * t)) and k == 0.0
+    assert a == pytest.approx(0.15105, abs=1e-5)
+    _, k = dp_constants(30.0, 1000.0)
+    assert k == pytest.approx(3000.0 / math.sqrt(9 + 12 * math.tan(math.radians(30)) ** 2))
+
+
+# Worked by hand: P = 1000 Pa, eps = (-0.2, 0.1, 0.3) 1/s -> I1 = -0.1,
+# e = (-0.15, 0.15, 0.3), e:e = 0.225; c0 = 0.1 -> 4 c0 P^2 = 4e5.
+P, EPS, E, S_OLD = 1000.0, (-0.2, 0.1, 0.3), np.array([-0.15, 0.15, 0.3]), (10.0, -10.0, 5.0)
+
+
+def test_explicit_and_paper_deviator_by_hand():
+    # s_old:e = 10(-0.15) - 10(0.15) + 2(5)(0.3) = 0, so the denominator is -P I1 + eta = 100.0001
+    lam = 4e5 / 100.0001
+    s = hypoplastic_deviator(*S_OLD, *EPS, P, 0.1, 1e-4, DEVIATOR_CODES["explicit"], 0.0)
+    np.testing.assert_allclose(s, lam * E, rtol=1e-12)
+    s = hypoplastic_deviator(*S_OLD, *EPS, P, 0.1, 1e-4, DEVIATOR_CODES["paper"], 0.0)
+    np.testing.assert_allclose(s, -lam * E, rtol=1e-12)   # as printed: s:e < 0
+
+
+def test_implicit_deviator_solves_equation_4():
+    s = np.array(hypoplastic_deviator(*S_OLD, *EPS, P, 0.1, 1e-4, DEVIATOR_CODES["implicit"], 0.0))
+    # independent: positive root of 0.225 lam^2 + 100.0001 lam - 4e5 = 0
+    lam = max(np.roots([0.225, 100.0001, -4e5]).real)
+    np.testing.assert_allclose(s, lam * E, rtol=1e-12)
+    assert lam == pytest.approx((math.sqrt(100.0001 ** 2 + 0.9 * 4e5) - 100.0001) / 0.45, rel=1e-12)
+    assert lam == pytest.approx(1129.50, abs=0.01)
+    se = s[0] * E[0] + s[1] * E[1] + 2 * s[2] * E[2]
+    assert se > 0   # dissipative
+    # fixed point of (4) with |P I1|: s = c0 4P^2 / (s:e + P|I1| + eta) e
+    np.testing.assert_allclose(s, 4e5 / (se + 100.0001) * E, rtol=1e-12)
+
+
+def test_implicit_deviator_exists_in_pure_shear():
+    # I1 = 0: the printed fixed point has no real root; the implicit one gives sqrt(J2) = sqrt(2 c0) P
+    s = hypoplastic_deviator(0.0, 0.0, 0.0, 0.0, 0.0, 0.5, P, 0.1, 1e-12, 0, 0.0)
+    j2 = 0.5 * (s[0] ** 2 + s[1] ** 2) + s[2] ** 2
+    assert math.sqrt(j2) == pytest.approx(math.sqrt(0.2) * P, rel=1e-9)
+
+
+def test_viscosity_ceiling():
+    s = hypoplastic_deviator(0.0, 0.0, 0.0, 0.0, 0.0, 1e-6, P, 0.1, 1e-4, 0, 50.0)
+    assert s[2] == pytest.approx(50.0 * 1e-6)
+
+
+@pytest.mark.parametrize("n_i1", [2.0, 3.0])
+def test_relaxation(n_i1):
+    alpha, kc = dp_constants(28.0, 0.0)
+    lim = n_i1 * alpha * P
+    s = relax(-600.0, 600.0, 1200.0, P, alpha, kc, 1e-4, n_i1)
+    j2 = 0.5 * (s[0] ** 2 + s[1] ** 2) + s[2] ** 2
+    assert math.sqrt(j2) <= lim and math.sqrt(j2) == pytest.approx(lim, rel=1e-9)
+    np.testing.assert_allclose(np.array(s) / s[2], [-0.5, 0.5, 1.0])   # direction kept
+    inside = (10.0, -10.0, 5.0)
+    assert relax(*inside, P, alpha, kc, 1e-4, n_i1) == inside        # nothing done inside
+    assert relax(1.0, -1.0, 0.5, 0.0, alpha, 0.0, 1e-4, n_i1) == (0.0, 0.0, 0.0)  # P = 0, c = 0
