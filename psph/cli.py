@@ -13,9 +13,19 @@ import sys
 #: resolution and a softer sound speed, sized to finish in about 3 minutes on 2 ranks of a
 #: 2-core machine.  run/paper_column.toml holds the paper's full settings.
 DEFAULT_SCENE = {
-    "sph": {"d": 1.0e-3, "cs": 30.0},
-    "output": {"path": "psph_default.h5"},
+    "sph": {"d": 0.78e-3, "cs": 30.0},
 }
+
+
+def free_name(path: str) -> str:
+    """``path`` if it does not exist, else the first free ``stem-N.h5`` beside it."""
+    if not os.path.exists(path):
+        return path
+    stem, ext = os.path.splitext(path)
+    k = 1
+    while os.path.exists(f"{stem}-{k}{ext}"):
+        k += 1
+    return f"{stem}-{k}{ext}"
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -46,6 +56,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"psph: error: {exc}", file=sys.stderr)
         return 2
     path = args.output or cfg.output.path
+    auto_name = not args.output and "output.path" not in cfg.explicit and not args.overwrite
 
     from .decomposition import Distributor, install_abort_hook
     from .io import OutputExists, check_writable
@@ -55,10 +66,12 @@ def main(argv: list[str] | None = None) -> int:
     err = None
     if dist.rank == 0:
         try:
+            if auto_name:
+                path = free_name(path)  # no path was asked for: never replace an old run
             check_writable(path, args.overwrite)
         except OutputExists as exc:
             err = str(exc)
-    err = dist.bcast(err)
+    err, path = dist.bcast((err, path))
     if err:
         if dist.rank == 0:
             print(f"psph: error: {err}", file=sys.stderr)

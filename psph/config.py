@@ -154,8 +154,10 @@ class Config:
         ``{section: {key: value}}`` with every key of :data:`SCHEMA` present.
     """
 
-    def __init__(self, values: dict[str, dict[str, Any]]):
+    def __init__(self, values: dict[str, dict[str, Any]], explicit=frozenset()):
         self._values = values
+        #: "section.key" names given by a file, data or override (not left at the default)
+        self.explicit = frozenset(explicit)
         for sec, keys in values.items():
             setattr(self, sec, _Section(keys))
 
@@ -295,6 +297,7 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
     for text in overrides:
         sec, key, value = _parse_override(text)
         layers.append(("--set", {sec: {key: value}}))
+    explicit = set()
     for source, layer in layers:
         for sec, keys in layer.items():
             if sec not in SCHEMA:
@@ -307,7 +310,9 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
                     raise ConfigError(f"{source}: unknown key {sec}.{key} = {value!r} "
                                       f"(known: {', '.join(SCHEMA[sec])})")
                 values[sec][key] = _coerce(source, sec, key, SCHEMA[sec][key], value)
-    cfg = Config(values)
+                if source != "data":
+                    explicit.add(f"{sec}.{key}")
+    cfg = Config(values, explicit)
     _check_consistency(cfg, path or ("--set" if overrides else "defaults"))
     return cfg
 

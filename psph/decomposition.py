@@ -11,6 +11,7 @@ at least as wide as the halo, so a rank's ghosts come from its two neighbours on
 from __future__ import annotations
 
 import sys
+import time
 import traceback
 
 import numba as nb
@@ -328,9 +329,10 @@ def install_abort_hook(dist: Distributor) -> None:
         return
 
     def hook(etype, value, tb):
-        sys.stderr.write(f"psph: rank {dist.rank}: uncaught error, aborting all ranks\n")
-        traceback.print_exception(etype, value, tb)
+        text = "".join(traceback.format_exception(etype, value, tb))
+        sys.stderr.write(f"psph: rank {dist.rank}: uncaught error, aborting all ranks\n{text}")
         sys.stderr.flush()
+        time.sleep(0.5)  # let the launcher forward the message before the ranks are killed
         dist.abort(1)
 
     sys.excepthook = hook

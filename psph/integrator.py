@@ -189,23 +189,20 @@ class Simulation:
         """All SPH passes of a step, ending with the accelerations of owned particles."""
         p, nl, cfg, tm = self.parts, self.nlist, self.cfg, self.timers
         n, h = p.n, self.h
-        if self.continuity:
-            ops.density_rate(n, p.x, p.v, p.m, p.kind, nl.offsets, nl.nbr, h, self.cg, self.gk,
-                             p.drho, p.nnb)
-        else:
-            ops.density(n, p.x, p.m, p.kind, nl.offsets, nl.nbr, h, self.cf, p.rho, p.nnb)
+        off, nbr, w, fw = nl.offsets, nl.nbr, nl.w, nl.fw
+        ops.pair_pass(n, p.x, p.v, p.m, p.kind, off, nbr, h, self.cf, self.cg, self.gk,
+                      self.continuity, self.mirror, w, fw, p.rho, p.drho, p.nnb)
         tm.lap("density")
-        ops.correction(n, p.x, p.m, p.rho, nl.offsets, nl.nbr, h, self.cg, self.gk,
-                       self.corr_strain or self.corr_force, p.minv)
-        tm.lap("correction")
+        if self.corr_strain or self.corr_force:
+            ops.correction(n, p.x, p.m, p.rho, off, nbr, fw, True, p.minv)
+            tm.lap("correction")
         mat = cfg.material
-        ops.stress(n, p.x, p.v, p.m, p.rho, p.kind, p.minv, nl.offsets, nl.nbr, h, self.cg,
-                   self.gk, self.cf, cfg.rho0, self.b, mat.c0, mat.eta, self.code, self.lam_max,
-                   self.alpha, self.kc, self.n_i1, self.mirror, p.p, p.s)
+        ops.stress(n, p.x, p.v, p.m, p.rho, p.kind, p.minv, off, nbr, w, fw, cfg.rho0, self.b,
+                   mat.c0, mat.eta, self.code, self.lam_max, self.alpha, self.kc, self.n_i1,
+                   self.mirror, p.vol, p.p, p.s)
         tm.lap("stress")
-        ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.p, p.s, p.kind, p.minv,
-                         nl.offsets, nl.nbr, h, self.cg, self.gk, self.corr_force,
-                         cfg.sph.alpha_visc, cfg.sph.cs,
+        ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
+                         off, nbr, fw, h, self.corr_force, cfg.sph.alpha_visc, cfg.sph.cs,
                          cfg.sph.eps_visc, -cfg.scene.g, p.acc)
         tm.lap("acceleration")
 

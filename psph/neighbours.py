@@ -88,6 +88,9 @@ class NeighbourList:
         self.rc = float(rc)
         self.offsets = np.zeros(1, np.int64)
         self.nbr = np.zeros(0, np.int64)
+        #: per-entry kernel values W_f(r) and W'(r)/r, filled each step by the SPH passes
+        self.w = np.zeros(0)
+        self.fw = np.zeros(0)
         self._cell_of = np.zeros(0, np.int64)
         self._order = np.zeros(0, np.int64)
         self._cell_start = np.zeros(1, np.int64)
@@ -118,7 +121,10 @@ class NeighbourList:
         total = _count_or_fill(x, ids, n, rc2, ncx, ncy, self._cell_of, self._cell_start,
                                self._order, self.offsets, self.nbr, False)
         if self.nbr.shape[0] < total:
-            self.nbr = np.empty(int(total * 1.25) + 16, np.int64)
+            cap = int(total * 1.25) + 16
+            self.nbr = np.empty(cap, np.int64)
+            self.w = np.empty(cap)
+            self.fw = np.empty(cap)
         _count_or_fill(x, ids, n, rc2, ncx, ncy, self._cell_of, self._cell_start, self._order,
                        self.offsets, self.nbr, True)
 

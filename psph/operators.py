@@ -2,13 +2,16 @@
 
 Passes, in order, over all particles held (owned and ghost):
 
-1. :func:`density` - summation density rho_i = sum_j m_j W_f(r_ij) (self included) and the
-   count of granular neighbours inside h;
+1. :func:`pair_pass` - for every list entry k = (i, j): fw[k] = W'(r_ij)/r_ij of the
+   gradient kernel and, where needed, w[k] = W_f(r_ij) (0 beyond h), computed once per step,
+   with the density: summation ((15) resolved) or the continuity equation (1);
 2. :func:`correction` - the inverse moment matrix M_i^-1 of the gradient kernel;
-3. :func:`stress` - P from (5), the velocity gradient, the deviator (4)/(17), relaxation (7);
+3. :func:`stress` - S = m/rho, P from (5), the velocity gradient, the deviator (4)/(17),
+   relaxation (7), and the boundary particles' mirrored deviator;
 4. :func:`acceleration` - momentum (18) as resolved, Monaghan viscosity, gravity, for the
    owned granular particles only.
 
+With grad W_ij = fw[k] x_ij (x_ij = x_i - x_j), the gradient points from i towards j.
 Each row of the neighbour list is sorted by particle id, so each sum is taken in the same
 order on any decomposition.  ``kind`` is 0 for granular, 1 for boundary particles.
 """
@@ -23,60 +26,58 @@ from .stress import hypoplastic_deviator, pressure, relax
 
 
 @nb.njit(cache=True)
-def density(n, x, m, kind, offsets, nbr, h, cf, rho, nnb):
-    """Summation density: rho_i = sum_j m_j W_f(r_ij), self term first (12)/(15) resolved.
+def pair_pass(n, x, v, m, kind, offsets, nbr, h, cf, cg, gk, continuity, mirror, w, fw, rho,
+              drho, nnb):
+    """Kernel values of every list entry, then the density, in one sweep.
 
-    ``nnb[i]`` receives the number of granular neighbours closer than h.
+    For each entry k = (i, j) inside h: fw[k] = W'(r)/r of the gradient kernel ``gk`` and,
+    where a later sum needs it (summation density, or a boundary row with a granular j when
+    ``mirror``), w[k] = W_f(r); both are 0 beyond h.  Then either the continuity equation (1)
+    d rho_i/dt = sum_j m_j (u_i - u_j) . grad W_ij into ``drho`` (same uncorrected gradient
+    kernel as the momentum equation, so pressure work matches the change of elastic energy),
+    or summation density rho_i = sum_j m_j W_f(r_ij), self term first ((12)/(15) resolved)
+    into ``rho``.  ``nnb[i]`` counts the granular neighbours closer than h.
     """
     w0 = w_f(0.0, h, cf)
     for i in range(n):
-        acc = m[i] * w0
+        acc = 0.0 if continuity else m[i] * w0
         cnt = 0
+        want_w = (not continuity) or (mirror and kind[i] != 0)
         for k in range(offsets[i], offsets[i + 1]):
             j = nbr[k]
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            if r < h:
-                acc += m[j] * w_f(r, h, cf)
-                if kind[j] == 0:
-                    cnt += 1
-        rho[i] = acc
-        nnb[i] = cnt
-
-
-@nb.njit(cache=True)
-def density_rate(n, x, v, m, kind, offsets, nbr, h, cg, gk, drho, nnb):
-    """Continuity equation (1): d rho_i/dt = sum_j m_j (u_i - u_j) . grad W_ij.
-
-    Uses the same (uncorrected) gradient kernel as the momentum equation, so that pressure
-    work and the change of elastic energy match.  ``nnb`` as in :func:`density`.
-    """
-    for i in range(n):
-        acc = 0.0
-        cnt = 0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            if r < h and r > 0.0:
+            r2 = dx * dx + dy * dy
+            if r2 < h * h and r2 > 0.0:
+                r = math.sqrt(r2)
                 f = dw(r, h, cg, gk) / r
-                acc += m[j] * f * ((v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy)
+                fw[k] = f
+                wk = w_f(r, h, cf) if want_w else 0.0
+                w[k] = wk
+                if continuity:
+                    acc += m[j] * f * ((v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy)
+                else:
+                    acc += m[j] * wk
                 if kind[j] == 0:
                     cnt += 1
-        drho[i] = acc
+            else:
+                fw[k] = 0.0
+                w[k] = 0.0
+        if continuity:
+            drho[i] = acc
+        else:
+            rho[i] = acc
         nnb[i] = cnt
 
 
 @nb.njit(cache=True)
-def correction(n, x, m, rho, offsets, nbr, h, cg, gk, enabled, minv):
+def correction(n, x, m, rho, offsets, nbr, fw, enabled, minv):
     """Inverse of M_i = sum_j S_j grad W_ij (x) (x_j - x_i), stored as (xx, yy, xy).
 
     With the correction, sum_j (A_j - A_i) S_j M_i^-1 grad W_ij is exact for linear A.
     A particle whose neighbours do not span the plane (det M below 1e-2 (tr M / 2)^2) gets
     the scalar normalisation 2/tr M instead; one with no neighbour gets the identity.
-    ``enabled = False`` stores the identity everywhere (the paper's uncorrected gradients).
+    ``enabled = False`` stores the identity everywhere (uncorrected gradients).
     """
     for i in range(n):
         if not enabled:
@@ -88,13 +89,12 @@ def correction(n, x, m, rho, offsets, nbr, h, cg, gk, enabled, minv):
         myy = 0.0
         mxy = 0.0
         for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            r = math.sqrt(dx * dx + dy * dy)
-            if r < h and r > 0.0:
+            if fw[k] != 0.0:
+                j = nbr[k]
+                dx = x[i, 0] - x[j, 0]
+                dy = x[i, 1] - x[j, 1]
                 # grad W_ij (x) x_ji = -(W'/r) x_ij (x) x_ij, symmetric and >= 0
-                f = -(m[j] / rho[j]) * dw(r, h, cg, gk) / r
+                f = -(m[j] / rho[j]) * fw[k]
                 mxx += f * dx * dx
                 myy += f * dy * dy
                 mxy += f * dx * dy
@@ -115,24 +115,21 @@ def correction(n, x, m, rho, offsets, nbr, h, cg, gk, enabled, minv):
 
 
 @nb.njit(cache=True)
-def velocity_gradient(i, x, v, m, rho, minv, offsets, nbr, h, cg, gk):
+def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
     """Velocity gradient L^{ab} = d u^a / d x^b at particle i, (12) with M_i^-1.
 
-    Returns (Lxx, Lxy, Lyx, Lyy).
+    ``vol`` holds S_j = m_j / rho_j.  Returns (Lxx, Lxy, Lyx, Lyy).
     """
     lxx = 0.0
     lxy = 0.0
     lyx = 0.0
     lyy = 0.0
     for k in range(offsets[i], offsets[i + 1]):
-        j = nbr[k]
-        dx = x[i, 0] - x[j, 0]
-        dy = x[i, 1] - x[j, 1]
-        r = math.sqrt(dx * dx + dy * dy)
-        if r < h and r > 0.0:
-            f = (m[j] / rho[j]) * dw(r, h, cg, gk) / r
-            gx = f * dx
-            gy = f * dy
+        if fw[k] != 0.0:
+            j = nbr[k]
+            f = vol[j] * fw[k]
+            gx = f * (x[i, 0] - x[j, 0])
+            gy = f * (x[i, 1] - x[j, 1])
             cgx = minv[i, 0] * gx + minv[i, 2] * gy
             cgy = minv[i, 2] * gx + minv[i, 1] * gy
             dux = v[j, 0] - v[i, 0]
@@ -145,9 +142,10 @@ def velocity_gradient(i, x, v, m, rho, minv, offsets, nbr, h, cg, gk):
 
 
 @nb.njit(cache=True)
-def stress(n, x, v, m, rho, kind, minv, offsets, nbr, h, cg, gk, cf, rho0, b, c0, eta, code,
-           lam_max, alpha, kc, n_i1, mirror, p, s):
-    """Pressure (5) for every particle; deviator (4)/(17) then relaxation (7) for granular ones.
+def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, code,
+           lam_max, alpha, kc, n_i1, mirror, vol, p, s):
+    """S = m/rho and pressure (5) for every particle; deviator (4)/(17) then relaxation (7)
+    for granular ones.
 
     ``s`` holds the previous step's deviator on entry and the new one on return.  Boundary
     particles carry their own pressure and, with ``mirror``, the Shepard average of the
@@ -155,13 +153,12 @@ def stress(n, x, v, m, rho, kind, minv, offsets, nbr, h, cg, gk, cf, rho0, b, c0
     otherwise s = 0 there.
     """
     for i in range(n):
+        vol[i] = m[i] / rho[i]
         p[i] = pressure(rho[i], rho0, b)
+    for i in range(n):
         if kind[i] != 0:
-            s[i, 0] = 0.0
-            s[i, 1] = 0.0
-            s[i, 2] = 0.0
             continue
-        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, m, rho, minv, offsets, nbr, h, cg, gk)
+        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
         exy = 0.5 * (lxy + lyx)
         sxx, syy, sxy = hypoplastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lyy, exy,
                                              p[i], c0, eta, code, lam_max)
@@ -169,38 +166,37 @@ def stress(n, x, v, m, rho, kind, minv, offsets, nbr, h, cg, gk, cf, rho0, b, c0
         s[i, 0] = sxx
         s[i, 1] = syy
         s[i, 2] = sxy
-    if mirror:
-        for i in range(n):
-            if kind[i] == 0:
-                continue
-            wsum = 0.0
-            axx = 0.0
-            ayy = 0.0
-            axy = 0.0
+    for i in range(n):
+        if kind[i] == 0:
+            continue
+        wsum = 0.0
+        axx = 0.0
+        ayy = 0.0
+        axy = 0.0
+        if mirror:
             for k in range(offsets[i], offsets[i + 1]):
                 j = nbr[k]
-                if kind[j] != 0:
-                    continue
-                dx = x[i, 0] - x[j, 0]
-                dy = x[i, 1] - x[j, 1]
-                r = math.sqrt(dx * dx + dy * dy)
-                if r < h:
-                    w = w_f(r, h, cf)
-                    wsum += w
-                    axx += w * s[j, 0]
-                    ayy += w * s[j, 1]
-                    axy += w * s[j, 2]
-            if wsum > 0.0:
-                s[i, 0] = axx / wsum
-                s[i, 1] = ayy / wsum
-                s[i, 2] = axy / wsum
+                if kind[j] == 0 and w[k] != 0.0:
+                    wsum += w[k]
+                    axx += w[k] * s[j, 0]
+                    ayy += w[k] * s[j, 1]
+                    axy += w[k] * s[j, 2]
+        if wsum > 0.0:
+            s[i, 0] = axx / wsum
+            s[i, 1] = ayy / wsum
+            s[i, 2] = axy / wsum
+        else:
+            s[i, 0] = 0.0
+            s[i, 1] = 0.0
+            s[i, 2] = 0.0
 
 
 @nb.njit(cache=True)
-def acceleration(n_owned, x, v, m, rho, p, s, kind, minv, offsets, nbr, h, cg, gk, corr,
+def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, h, corr,
                  alpha_visc, cs, eps_visc, grav, acc):
     """Momentum (18) as resolved: du_i/dt = sum_j S_j (sigma_i + sigma_j)/rho_i . G_ij
-    - sum_j m_j Pi_ij G_ij + g, with G_ij = (M_i^-1 + M_j^-1)/2 grad W_ij (antisymmetric).
+    - sum_j m_j Pi_ij G_ij + g, with G_ij = grad W_ij, or (M_i^-1 + M_j^-1)/2 grad W_ij
+    with ``corr`` (both antisymmetric in i, j, so pair forces cancel).
 
     Pi_ij = -a_mu Cs mu_ij / rho_bar_ij, mu_ij = h u_ij.x_ij / (r^2 + e_r h^2), only on
     approach (u_ij.x_ij < 0).  Written for owned granular particles; others get zero.
@@ -216,37 +212,37 @@ def acceleration(n_owned, x, v, m, rho, p, s, kind, minv, offsets, nbr, h, cg, g
         sixy = s[i, 2]
         ax = 0.0
         ay = 0.0
+        vx = 0.0
+        vy = 0.0
         for k in range(offsets[i], offsets[i + 1]):
+            f = fw[k]
+            if f == 0.0:
+                continue
             j = nbr[k]
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
-            r2 = dx * dx + dy * dy
-            r = math.sqrt(r2)
-            if r < h and r > 0.0:
-                f = dw(r, h, cg, gk) / r
-                gx = f * dx
-                gy = f * dy
-                if corr:
-                    axx = 0.5 * (minv[i, 0] + minv[j, 0])
-                    ayy = 0.5 * (minv[i, 1] + minv[j, 1])
-                    axy = 0.5 * (minv[i, 2] + minv[j, 2])
-                    cgx = axx * gx + axy * gy
-                    cgy = axy * gx + ayy * gy
-                else:
-                    cgx = gx
-                    cgy = gy
-                sj = m[j] / rho[j]
-                txx = sixx + s[j, 0] - p[j]
-                tyy = siyy + s[j, 1] - p[j]
-                txy = sixy + s[j, 2]
-                c = sj / rho[i]
-                ax += c * (txx * cgx + txy * cgy)
-                ay += c * (txy * cgx + tyy * cgy)
-                vdotr = (v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy
-                if vdotr < 0.0:
-                    mu = h * vdotr / (r2 + eh2)
-                    pi = -alpha_visc * cs * mu / (0.5 * (rho[i] + rho[j]))
-                    ax -= m[j] * pi * cgx
-                    ay -= m[j] * pi * cgy
-        acc[i, 0] = ax
-        acc[i, 1] = ay + grav
+            gx = f * dx
+            gy = f * dy
+            if corr:
+                axx = 0.5 * (minv[i, 0] + minv[j, 0])
+                ayy = 0.5 * (minv[i, 1] + minv[j, 1])
+                axy = 0.5 * (minv[i, 2] + minv[j, 2])
+                cgx = axx * gx + axy * gy
+                cgy = axy * gx + ayy * gy
+            else:
+                cgx = gx
+                cgy = gy
+            txx = sixx + s[j, 0] - p[j]
+            tyy = siyy + s[j, 1] - p[j]
+            txy = sixy + s[j, 2]
+            c = vol[j]
+            ax += c * (txx * cgx + txy * cgy)
+            ay += c * (txy * cgx + tyy * cgy)
+            vdotr = (v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy
+            if vdotr < 0.0:
+                mu = h * vdotr / (dx * dx + dy * dy + eh2)
+                pi = -alpha_visc * cs * mu / (0.5 * (rho[i] + rho[j]))
+                vx -= m[j] * pi * cgx
+                vy -= m[j] * pi * cgy
+        acc[i, 0] = ax / rho[i] + vx
+        acc[i, 1] = ay / rho[i] + vy + grav

@@ -5,7 +5,8 @@ State fields (migrate with a particle): ``id`` (global, int64), ``kind`` (0 gran
 velocity level), ``s`` (deviator xx, yy, xy), ``xref`` (position at the last list build),
 ``rho`` and ``rhop`` (density and its older Verlet level; state only with the continuity
 equation, recomputed each step with summation density).
-Work fields (recomputed every step): ``p``, ``minv``, ``acc``, ``drho``, ``nnb``.
+Work fields (recomputed every step): ``p``, ``minv``, ``acc``, ``drho``, ``vol`` (m/rho),
+``nnb``.
 Indices ``[0, n_owned)`` are owned by this rank, ``[n_owned, n)`` are ghost copies.
 """
 from __future__ import annotations
@@ -45,9 +46,11 @@ class Particles:
             setattr(self, name, np.zeros((cap, 2)))
         self.s = np.zeros((cap, 3))
         self.minv = np.zeros((cap, 3))
+        self.minv[:, 0:2] = 1.0  # identity until the correction pass (if any) fills it
         self.rho = np.zeros(cap)
         self.rhop = np.zeros(cap)
         self.drho = np.zeros(cap)
+        self.vol = np.zeros(cap)
         self.p = np.zeros(cap)
         self.nnb = np.zeros(cap, np.int64)
         if "id" in old:

@@ -12,7 +12,8 @@ from conftest import lattice_cloud
 D, RHO0 = 1.0, 1.0
 
 
-def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1):
+def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1, v=None, kind=None):
+    """Lists, masses and the per-entry kernel values (continuity form, so rho is untouched)."""
     h = h_over_d * D
     cf, cg = kernel_constants(h, variant)
     if gk == 1:
@@ -21,6 +22,11 @@ def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1):
     m = np.full(n, RHO0 / lattice_kernel_sum(h, D, cf, lattice))
     nl = NeighbourList(h * 1.2)
     nl.build(x, np.arange(n, dtype=np.int64))
+    v = np.zeros((n, 2)) if v is None else v
+    kind = np.zeros(n, np.int8) if kind is None else kind
+    nl.drho, nl.nnb = np.zeros(n), np.zeros(n, np.int64)
+    ops.pair_pass(n, x, v, m, kind, nl.offsets, nl.nbr, h, cf, cg, gk, True, False, nl.w, nl.fw,
+                  np.zeros(n), nl.drho, nl.nnb)
     return h, cf, cg, m, nl
 
 
@@ -55,10 +61,10 @@ def test_gradient_of_linear_field(lattice, gk, variant):
     inner = interior(x, 1.5 * h)
     mm = lattice_moment(h, cg, m[0], lattice, gk)
     for enabled in (True, False):
-        ops.correction(n, x, m, rho, nl.offsets, nl.nbr, h, cg, gk, enabled, minv)
+        ops.correction(n, x, m, rho, nl.offsets, nl.nbr, nl.fw, enabled, minv)
         for i in inner:
-            lxx, lxy, lyx, lyy = ops.velocity_gradient(i, x, v, m, rho, minv, nl.offsets,
-                                                       nl.nbr, h, cg, gk)
+            lxx, lxy, lyx, lyy = ops.velocity_gradient(i, x, v, m / rho, minv, nl.offsets,
+                                                       nl.nbr, nl.fw)
             got = np.array([[lxx, lxy], [lyx, lyy]])
             if enabled:
                 np.testing.assert_allclose(got, A, atol=1e-12)      # corrected: exact
@@ -89,10 +95,10 @@ def test_pair_forces_sum_to_zero(corr, gk):
     kind = np.zeros(n, np.int8)
     p = np.maximum(rho / RHO0 - 1.0, 0.0) * 400.0
     minv = np.zeros((n, 3))
-    ops.correction(n, x, m, rho, nl.offsets, nl.nbr, h, cg, gk, corr, minv)
+    ops.correction(n, x, m, rho, nl.offsets, nl.nbr, nl.fw, corr, minv)
     acc = np.zeros((n, 2))
-    ops.acceleration(n, x, v, m, rho, p, s, kind, minv, nl.offsets, nl.nbr, h, cg, gk, corr,
-                     0.5, 20.0, 0.001, -9.81, acc)
+    ops.acceleration(n, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr, nl.fw, h,
+                     corr, 0.5, 20.0, 0.001, -9.81, acc)
     total = (m[:, None] * acc).sum(axis=0)
     scale = np.abs(m[:, None] * acc).sum()
     np.testing.assert_allclose(total, [0.0, -9.81 * m.sum()], atol=1e-13 * scale)
@@ -105,8 +111,9 @@ def two_particles(r, v_rel=0.0, rho=1.01):
     rhoa = np.full(2, rho * RHO0)
     p = np.maximum(rhoa / RHO0 - 1.0, 0.0) * 400.0
     acc = np.zeros((2, 2))
-    ops.acceleration(2, x, v, m, rhoa, p, np.zeros((2, 3)), np.zeros(2, np.int8), np.zeros((2, 3)),
-                     nl.offsets, nl.nbr, h, cg, 1, False, 0.1, 20.0, 0.001, 0.0, acc)
+    ops.acceleration(2, x, v, m, rhoa, m / rhoa, p, np.zeros((2, 3)), np.zeros(2, np.int8),
+                     np.zeros((2, 3)), nl.offsets, nl.nbr, nl.fw, h, False, 0.1, 20.0, 0.001,
+                     0.0, acc)
     return acc
 
 
@@ -129,7 +136,8 @@ def test_density_summation_is_rho0_on_the_lattice():
     h, cf, cg, m, nl = setup(x)
     rho = np.zeros(n)
     nnb = np.zeros(n, np.int64)
-    ops.density(n, x, m, np.zeros(n, np.int8), nl.offsets, nl.nbr, h, cf, rho, nnb)
+    ops.pair_pass(n, x, np.zeros((n, 2)), m, np.zeros(n, np.int8), nl.offsets, nl.nbr, h, cf,
+                  cg, 1, False, False, nl.w, nl.fw, rho, np.zeros(n), nnb)
     inner = interior(x, 1.5 * h)
     np.testing.assert_allclose(rho[inner], RHO0, rtol=1e-13)
     assert np.all(nnb[inner] == 6)
@@ -139,12 +147,10 @@ def test_continuity_rate_of_uniform_compression():
     # u = -k x compresses at rate 2k: d rho/dt = rho M_xx (2k) for the scaled gradient
     x = lattice_cloud(11, 11, D, "hex")
     n = len(x)
-    h, cf, cg, m, nl = setup(x)
     k = 0.01
     v = -k * (x - x.mean(axis=0))
-    drho = np.zeros(n)
-    ops.density_rate(n, x, v, m, np.zeros(n, np.int8), nl.offsets, nl.nbr, h, cg, 1, drho,
-                     np.zeros(n, np.int64))
+    h, cf, cg, m, nl = setup(x, v=v)
+    drho = nl.drho
     mm = lattice_moment(h, cg, m[0], "hex", 1)
     inner = interior(x, 1.5 * h)
     np.testing.assert_allclose(drho[inner], RHO0 * mm * 2 * k, rtol=1e-12)

@@ -1,0 +1,96 @@
+"""Command line: help, one-line errors with non-zero exit (every rank), a short run."""
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+TINY = ["--set", "sph.d=2.5e-3", "--set", "sph.cs=20.0", "--set", "time.tb_end=0.1",
+        "--set", "output.snapshot_every_tb=0.05"]
+MPIRUN = shutil.which("mpirun")
+
+
+def psph(*args, timeout=300, mpi=0):
+    cmd = [sys.executable, "-m", "psph", *args]
+    if mpi:
+        cmd = [MPIRUN, "-n", str(mpi), *cmd]
+    return subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=timeout)
+
+
+def test_help():
+    r = psph("--help")
+    assert r.returncode == 0 and "--set" in r.stdout and "SCENE" in r.stdout.upper()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--set", "sph.bogus=1"], "unknown key sph.bogus"),
+    (["--set", "material.phi_deg=120"], "material.phi_deg = 120"),
+    (["missing.toml"], "missing.toml: no such scene file"),
+])
+def test_bad_input_one_line_nonzero(args, words):
+    r = psph(*args)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and words in lines[0] and lines[0].startswith("psph: error:")
+
+
+def test_existing_output_is_not_overwritten(tmp_path):
+    out = tmp_path / "run.h5"
+    out.write_bytes(b"precious")
+    r = psph(*TINY, "--output", str(out))
+    assert r.returncode == 2 and "output exists" in r.stderr
+    assert out.read_bytes() == b"precious"
+
+
+def test_short_run_writes_the_layout(tmp_path):
+    out = tmp_path / "run.h5"
+    r = psph(*TINY, "--output", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "runout" in r.stdout and "final height" in r.stdout
+    with h5py.File(out, "r") as f:
+        assert "[sph]" in f.attrs["config"] and f.attrs["psph_version"]
+        snaps = sorted(f["snapshots"])
+        assert snaps[0] == "000000" and len(snaps) >= 3
+        g = f["snapshots"][snaps[-1]]
+        n = g["id"].shape[0]
+        for name, shape, dtype in [("id", (n,), np.int64), ("kind", (n,), np.int8),
+                                   ("x", (n, 2), np.float64), ("v", (n, 2), np.float64),
+                                   ("rho", (n,), np.float64), ("p", (n,), np.float64),
+                                   ("s", (n, 3), np.float64)]:
+            assert g[name].shape == shape and g[name].dtype == dtype
+        assert g.attrs["tb"] == pytest.approx(0.1, abs=0.01) and g.attrs["step"] > 0
+        assert sorted(g["id"][:]) == list(range(n))
+        lengths = {f["diagnostics"][k].shape[0] for k in f["diagnostics"]}
+        assert len(lengths) == 1 and lengths.pop() > 2
+        for k in ["step", "time", "tb", "Ek", "Ep", "runout", "height", "max_speed", "dt"]:
+            assert k in f["diagnostics"]
+        ep = f["diagnostics/Ep"][:]
+        assert ep[0] == pytest.approx(1.0) and ep[-1] < 1.0
+
+
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_bad_input_under_mpi_ends_every_rank():
+    t0 = time.time()
+    r = psph("--set", "sph.cs=-1", mpi=2, timeout=120)
+    assert r.returncode != 0 and time.time() - t0 < 60
+    assert r.stderr.count("psph: error:") == 1
+
+
+@pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+def test_uncaught_error_on_one_rank_aborts_all():
+    code = ("import time\n"
+            "from psph.decomposition import Distributor, install_abort_hook\n"
+            "d = Distributor(); install_abort_hook(d)\n"
+            "if d.rank == 1:\n    raise RuntimeError('boom on rank 1')\n"
+            "d.comm.Barrier()\n")
+    t0 = time.time()
+    r = subprocess.run([MPIRUN, "-n", "2", sys.executable, "-c", code], cwd=ROOT,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0
+    assert time.time() - t0 < 30
+    assert "boom on rank 1" in r.stderr

@@ -1,0 +1,106 @@
+"""Strip decomposition under MPI (pytest-mpi): run with
+``mpirun -n N python -m pytest --with-mpi --only-mpi tests`` for N = 2 and 4."""
+import numpy as np
+import pytest
+
+from psph import scene
+from psph.config import load
+from psph.decomposition import Distributor, strip_owner
+from psph.driver import initial_share
+from psph.integrator import Simulation
+
+from conftest import serial_dist
+
+STEPS = 1000
+FIELDS = ("x", "v", "vp", "s", "rho", "p", "m")
+
+
+def collapse_cfg():
+    return load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "parallel.rebalance_threshold=1.002"])
+
+
+def by_id(dist, parts):
+    got = dist.gather_owned(parts, ("id", "kind") + FIELDS)
+    order = np.argsort(got["id"])
+    return {k: v[order] for k, v in got.items()}
+
+
+@pytest.fixture(scope="module")
+def runs():
+    from mpi4py import MPI
+    cfg = collapse_cfg()
+    dist = Distributor(MPI.COMM_WORLD)
+    ids, kind, state = initial_share(cfg, dist)
+    par = Simulation(cfg, dist, ids, kind, state)
+    for _ in range(STEPS):
+        par.step()
+    sc = scene.build(cfg)
+    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.state)
+    for _ in range(STEPS):
+        ser.step()
+    return cfg, dist, par, ser, sc
+
+
+@pytest.mark.mpi(min_size=2)
+def test_decomposition_independence_bitwise(runs):
+    cfg, dist, par, ser, sc = runs
+    a = by_id(dist, par.parts)
+    b = by_id(serial_dist(), ser.parts)
+    np.testing.assert_array_equal(a["id"], b["id"])
+    for f in FIELDS:
+        assert np.array_equal(a[f], b[f]), f"{f} differs: max |diff| {np.abs(a[f] - b[f]).max()}"
+    assert par.t == ser.t and par.step_count == ser.step_count
+    # the run really exercised the seams
+    moved = dist.comm.allreduce(par.n_rebuilds)
+    assert moved > dist.size * 2
+    assert par.n_rebalances >= 2          # the initial split plus at least one rebalance
+    assert dist.comm.allreduce(par.parts.n_owned) == len(sc.ids)
+
+
+@pytest.mark.mpi(min_size=2)
+def test_seams_conserve_mass_count_and_ids(runs):
+    cfg, dist, par, ser, sc = runs
+    a = by_id(dist, par.parts)
+    assert len(a["id"]) == len(sc.ids)
+    np.testing.assert_array_equal(a["id"], sc.ids)          # none lost, none duplicated
+    assert a["m"].sum() == pytest.approx(sc.state[:, 11].sum(), rel=0, abs=0)
+    lo, hi = dist.bounds
+    x = par.parts.owned("x")[:, 0]
+    # every owned particle lies in (or within half a skin of) its strip
+    assert np.all(x >= lo - par.skin) and np.all(x < hi + par.skin)
+
+
+@pytest.mark.mpi(min_size=2)
+def test_migration_over_several_strips():
+    from mpi4py import MPI
+    cfg = collapse_cfg()
+    dist = Distributor(MPI.COMM_WORLD)
+    ids, kind, state = initial_share(cfg, dist)
+    sim = Simulation(cfg, dist, ids, kind, state)
+    p = sim.parts
+    # send every owned particle to a random place anywhere in the domain
+    rng = np.random.default_rng(dist.rank)
+    n = p.n_owned
+    before = dist.comm.allreduce(n)
+    p.x[:n, 0] = rng.uniform(-0.01, 0.35, n)
+    dist.migrate(p)
+    assert np.all(strip_owner(p.owned("x")[:, 0], dist.edges) == dist.rank)
+    allids = np.concatenate(dist.comm.allgather(p.owned("id").copy()))
+    assert len(allids) == before and len(np.unique(allids)) == before
+
+
+@pytest.mark.mpi(min_size=2)
+def test_empty_rank_is_fine():
+    """All particles in one strip: the other ranks own nothing and still step."""
+    from mpi4py import MPI
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "parallel.rebalance_threshold=1e9"])
+    dist = Distributor(MPI.COMM_WORLD)
+    ids, kind, state = initial_share(cfg, dist)
+    sim = Simulation(cfg, dist, ids, kind, state)
+    dist.edges = np.full(dist.size - 1, 10.0) + np.arange(dist.size - 1)   # everything on rank 0
+    sim._rebuild()
+    for _ in range(20):
+        sim.step()
+    n = sim.parts.n_owned
+    assert (n > 0) == (dist.rank == 0)
+    assert np.isfinite(sim.parts.owned("x")).all()
