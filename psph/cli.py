@@ -40,26 +40,57 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--output", help="HDF5 output path (overrides output.path)")
     ap.add_argument("--overwrite", action="store_true", help="replace an existing output file")
     ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--restart", metavar="RUN.h5",
+                    help="continue the run stored in RUN.h5 (in that file, unless --output "
+                         "names a new one); only time.*, output.* and parallel.* may be --set")
+    ap.add_argument("--snapshot", type=int, metavar="K",
+                    help="with --restart: continue from snapshot K (default the last; "
+                         "negative counts from the end)")
     return ap
+
+
+#: Sections that may change on a restart without changing the physics.
+RESTART_SECTIONS = ("time", "output", "parallel")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     args = build_parser().parse_args(argv)
-    from .config import ConfigError, load
+    import tomllib
 
+    from .config import ConfigError, load
+    from .io import OutputExists, read_snapshot
+
+    lead = os.environ.get("PMI_RANK", "0") in ("0", "")
+    snap = None
     try:
-        cfg = load(args.scene, args.overrides, data=None if args.scene else DEFAULT_SCENE)
-    except ConfigError as exc:
+        if args.restart:
+            if args.scene:
+                raise ConfigError(f"{args.scene}: a scene file cannot be given with --restart")
+            for o in args.overrides:
+                if o.split(".", 1)[0].strip() not in RESTART_SECTIONS:
+                    raise ConfigError(f"--set {o!r}: only {', '.join(RESTART_SECTIONS)} keys "
+                                      f"may change on a restart")
+            if not os.path.exists(args.restart):
+                raise ConfigError(f"{args.restart}: no such run to restart")
+            snap = read_snapshot(args.restart, args.snapshot)
+            cfg = load(None, args.overrides, data=tomllib.loads(snap["config"]))
+        else:
+            if args.snapshot is not None:
+                raise ConfigError("--snapshot goes with --restart")
+            cfg = load(args.scene, args.overrides, data=None if args.scene else DEFAULT_SCENE)
+    except (ConfigError, OutputExists, OSError) as exc:
         # every rank parses the same input and fails the same way: no rank is left waiting
-        if os.environ.get("PMI_RANK", "0") in ("0", ""):
+        if lead:
             print(f"psph: error: {exc}", file=sys.stderr)
         return 2
-    path = args.output or cfg.output.path
-    auto_name = not args.output and "output.path" not in cfg.explicit and not args.overwrite
+    append = bool(args.restart) and not args.output
+    path = args.restart if append else (args.output or cfg.output.path)
+    auto_name = (not args.output and "output.path" not in cfg.explicit and not args.overwrite
+                 and not append)
 
     from .decomposition import Distributor, install_abort_hook
-    from .io import OutputExists, check_writable
+    from .io import check_writable
 
     dist = Distributor()
     install_abort_hook(dist)
@@ -68,7 +99,8 @@ def main(argv: list[str] | None = None) -> int:
         try:
             if auto_name:
                 path = free_name(path)  # no path was asked for: never replace an old run
-            check_writable(path, args.overwrite)
+            if not append:
+                check_writable(path, args.overwrite)
         except OutputExists as exc:
             err = str(exc)
     err, path = dist.bcast((err, path))
@@ -76,12 +108,16 @@ def main(argv: list[str] | None = None) -> int:
         if dist.rank == 0:
             print(f"psph: error: {err}", file=sys.stderr)
         return 2
-    if dist.rank == 0 and not args.scene and not args.quiet:
+    if dist.rank == 0 and snap is not None and not args.quiet:
+        print(f"psph: restarting from {args.restart} snapshot {snap['name']} "
+              f"(t_b = {snap['attrs']['tb']:.4g}, step {snap['attrs']['step']})"
+              + (f" into {path}" if not append else ""), flush=True)
+    elif dist.rank == 0 and not args.scene and not args.quiet:
         print(f"psph: no scene given: running the built-in default (the paper's column at "
               f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, about 3 minutes on 2 ranks); "
               f"run/paper_column.toml has the paper's full settings", flush=True)
 
     from .driver import run
 
-    run(cfg, dist, path, quiet=args.quiet)
+    run(cfg, dist, path, quiet=args.quiet, restart=snap, append=append)
     return 0

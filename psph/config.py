@@ -134,7 +134,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                          lambda v: None if v >= 0 else "must be >= 0"),
     },
     "output": {
-        "path": Key("psph_run.h5", str, "-", "HDF5 output file"),
+        "path": Key("psph_run.h5", str, "-",
+                    "HDF5 output file (when not given, an existing one is never replaced: "
+                    "psph_run-1.h5, ... is used)"),
         "snapshot_every_tb": Key(0.5, float, "-", "snapshot interval in t_b", _positive),
     },
     "parallel": {

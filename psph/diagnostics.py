@@ -92,7 +92,8 @@ class Diagnostics:
         }
 
     def record(self) -> dict:
-        """Measure and append a record."""
+        """Bring the derived fields up to date with the state, measure, append a record."""
+        self.sim.refresh_derived()
         rec = self.measure()
         for k, v in rec.items():
             self.records[k].append(v)

@@ -13,6 +13,7 @@ from .decomposition import Distributor
 from .diagnostics import Diagnostics
 from .integrator import PHASES, Simulation
 from .io import Output
+from .particles import STATE_WIDTH
 
 
 def initial_share(cfg: Config, dist: Distributor):
@@ -20,6 +21,21 @@ def initial_share(cfg: Config, dist: Distributor):
     sc = scene_mod.build(cfg)
     blocks = np.array_split(np.arange(len(sc.ids)), dist.size)[dist.rank]
     return sc.ids[blocks], sc.kind[blocks], sc.state[blocks]
+
+
+def restart_share(snap: dict, dist: Distributor):
+    """This rank's block of a snapshot read by :func:`psph.io.read_snapshot`, packed."""
+    rows = np.array_split(np.arange(len(snap["id"])), dist.size)[dist.rank]
+    state = np.zeros((len(rows), STATE_WIDTH))
+    state[:, 0:2] = snap["x"][rows]
+    state[:, 2:4] = snap["v"][rows]
+    state[:, 4:6] = snap["vp"][rows]
+    state[:, 6:9] = snap["s"][rows]
+    state[:, 9:11] = snap["x"][rows]
+    state[:, 11] = snap["m"][rows]
+    state[:, 12] = snap["rho"][rows]
+    state[:, 13] = snap["rhop"][rows]
+    return snap["id"][rows], snap["kind"][rows], state
 
 
 def fmt_seconds(s: float) -> str:
@@ -34,7 +50,7 @@ def fmt_seconds(s: float) -> str:
 
 
 def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = False,
-        sim: Simulation | None = None) -> dict:
+        restart: dict | None = None, append: bool = False) -> dict:
     """Run a scene to ``time.tb_end`` (or ``time.max_steps``).
 
     Parameters
@@ -47,8 +63,12 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         HDF5 file to write; None writes nothing (tests, benchmarks).
     quiet : bool
         Suppress progress lines.
-    sim : Simulation, optional
-        A prepared simulation (restart); default builds the scene.
+    restart : dict, optional
+        A snapshot from :func:`psph.io.read_snapshot` to continue from; default builds the
+        scene.
+    append : bool
+        With ``restart``: continue in ``output_path`` itself (later snapshots and
+        diagnostics are dropped first) instead of creating it.
 
     Returns
     -------
@@ -57,27 +77,35 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     """
     say = (lambda *a: print(*a, flush=True)) if dist.rank == 0 and not quiet else (lambda *a: None)
     t_start = time.perf_counter()
-    if sim is None:
-        ids, kind, state = initial_share(cfg, dist)
-        sim = Simulation(cfg, dist, ids, kind, state)
-    diag = Diagnostics(sim)
+    if restart is None:
+        sim = Simulation(cfg, dist, *initial_share(cfg, dist))
+        diag = Diagnostics(sim)
+    else:
+        a = restart["attrs"]
+        sim = Simulation(cfg, dist, *restart_share(restart, dist), t=a["time"], step=a["step"])
+        sim.dt = float(a["dt"])
+        diag = Diagnostics(sim, my0=restart["my0"])
     n_total = dist.allsum_int(sim.parts.n_owned)
     n_gran = dist.allsum_int(int(np.count_nonzero(sim.parts.owned("kind") == 0)))
     say(f"psph: {n_gran} granular + {n_total - n_gran} boundary particles on {dist.size} "
         f"rank(s); d = {cfg.sph.d:g} m, h = {cfg.h:g} m, Cs = {cfg.sph.cs:g} m/s, "
         f"dt = {sim.dt:.3g} s, t_b end = {cfg.time.tb_end:g}")
-    out = Output(output_path, dist, cfg.to_toml(), diag.my0) if output_path else None
+    out = Output(output_path, dist, cfg.to_toml(), diag.my0, append=append) if output_path else None
+    if append:
+        out.f.attrs["config"] = cfg.to_toml()
+        out.truncate_after(sim.step_count)
     snap_every = cfg.output.snapshot_every_tb
     tb_end, max_steps = cfg.time.tb_end, cfg.time.max_steps
     steps0 = sim.step_count
     t_loop = time.perf_counter()
     last_print = t_loop
-    diag.record()
-    if out:
-        out.write_snapshot(sim)
-        sim.timers.lap("output")
-    next_snap = snap_every
     eps = 1e-12
+    if not append:
+        diag.record()
+        if out:
+            out.write_snapshot(sim)
+            sim.timers.lap("output")
+    next_snap = (math.floor(sim.tb / snap_every + 1e-9) + 1) * snap_every
     while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
         sim.step()
         done_snap = sim.tb >= next_snap - eps
@@ -101,7 +129,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
             eta = el * (1 - frac) / frac if frac > 0 else float("inf")
             say(f"  t_b {sim.tb:6.3f}/{tb_end:g}  step {sim.step_count:8d}  dt {sim.dt:.3g} s  "
                 f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
-    if diag.records["step"][-1] != sim.step_count:
+    if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
         diag.record()
     if out:
         out.append_diagnostics(diag.unflushed())

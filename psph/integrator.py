@@ -109,8 +109,7 @@ class Simulation:
         Time (s) and step count to start from.
     """
 
-    def __init__(self, cfg: Config, dist: Distributor, ids, kind, state, t=0.0, step=0,
-                 dt_prev=None):
+    def __init__(self, cfg: Config, dist: Distributor, ids, kind, state, t=0.0, step=0):
         self.cfg = cfg
         self.dist = dist
         self.parts = Particles(len(ids) + 16)
@@ -146,6 +145,7 @@ class Simulation:
         self.vmax = 0.0
         self.dmax = 0.0
         self._init_decomposition()
+        self.refresh_derived()
         self.vmax = self._global_vmax()
         self.dt = self.cfl_dt(self.vmax)
 
@@ -185,6 +185,14 @@ class Simulation:
         return self.cfg.sph.cfl * self.cfg.sph.d / (self.cfg.sph.cs + vmax)
 
     # ---------------------------------------------------------------- physics
+    def refresh_derived(self) -> None:
+        """Fill the derived fields (kernel values, summation density, P, neighbour counts) of
+        the current state without advancing it, for output and diagnostics at the start."""
+        p, nl = self.parts, self.nlist
+        ops.pair_pass(p.n, p.x, p.v, p.m, p.kind, nl.offsets, nl.nbr, self.h, self.cf, self.cg,
+                      self.gk, self.continuity, self.mirror, nl.w, nl.fw, p.rho, p.drho, p.nnb)
+        ops.pressures(p.n, p.rho, self.cfg.rho0, self.b, p.p)
+
     def compute_forces(self) -> None:
         """All SPH passes of a step, ending with the accelerations of owned particles."""
         p, nl, cfg, tm = self.parts, self.nlist, self.cfg, self.timers

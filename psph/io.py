@@ -32,7 +32,16 @@ SNAPSHOT_FIELDS = {
     "s": ("float64", 3, "Pa", "stress deviator (xx, yy, xy)", "s"),
     "m": ("float64", 0, "kg/m", "mass per unit thickness", "m"),
     "vp": ("float64", 2, "m/s", "Verlet's older velocity level v^{n-1} (restart)", "vp"),
+    "rhop": ("float64", 0, "kg/m^3", "Verlet's older density level (restart)", "rhop"),
 }
+
+#: Scalar components exposed to ParaView by the XDMF file: name -> (dataset, column or None)
+XDMF_SCALARS = {
+    "id": ("id", None), "kind": ("kind", None), "rank": ("rank", None),
+    "rho": ("rho", None), "p": ("p", None),
+    "vx": ("v", 0), "vy": ("v", 1), "sxx": ("s", 0), "syy": ("s", 1), "sxy": ("s", 2),
+}
+_NUMBER = {"int64": ("Int", 8), "int32": ("Int", 4), "int8": ("Char", 1), "float64": ("Float", 8)}
 
 
 class OutputExists(RuntimeError):
@@ -61,9 +70,12 @@ class Output:
         Resolved TOML stored as the ``config`` attribute.
     """
 
-    def __init__(self, path: str, dist, config_text: str, my0: float):
+    def __init__(self, path: str, dist, config_text: str, my0: float, append: bool = False):
         self.path = path
         self.dist = dist
+        if append:
+            self.f = h5py.File(path, "r+", driver="mpio", comm=dist.comm)
+            return
         self.f = h5py.File(path, "w", driver="mpio", comm=dist.comm)
         self.f.attrs["config"] = config_text
         self.f.attrs["psph_version"] = __version__
@@ -99,7 +111,21 @@ class Output:
                 data = np.full(n, dist.rank, np.int32) if attr is None else getattr(p, attr)[:n]
                 ds[off:off + n] = data
         self.f.flush()
+        if dist.rank == 0:
+            write_xdmf(self.path, self.f)
         return name
+
+    def truncate_after(self, step: int) -> None:
+        """Drop snapshots and diagnostics later than ``step`` (before a restart from it)."""
+        snaps = self.f["snapshots"]
+        for name in sorted(snaps):
+            if snaps[name].attrs["step"] > step:
+                del snaps[name]
+        g = self.f["diagnostics"]
+        keep = int(np.searchsorted(g["step"][:], step, side="right"))
+        for name in DIAG_FIELDS:
+            g[name].resize((keep,))
+        self.f.flush()
 
     def append_diagnostics(self, recs: dict) -> None:
         """Append records (arrays of equal length, identical on every rank)."""
@@ -118,3 +144,79 @@ class Output:
     def close(self) -> None:
         """Flush and close the file."""
         self.f.close()
+
+
+def write_xdmf(h5path: str, f) -> str:
+    """Write ``RUN.xdmf`` beside ``RUN.h5``: a temporal collection of Polyvertex grids, one per
+    snapshot, with every scalar and each component of the vector and tensor fields.
+
+    Written to a temporary name and renamed, so a reader never sees half a file.
+    """
+    base = os.path.basename(h5path)
+    xpath = os.path.splitext(h5path)[0] + ".xdmf"
+    grids = []
+    for name in sorted(f["snapshots"]):
+        g = f["snapshots"][name]
+        n = g["id"].shape[0]
+        loc = f"{base}:/snapshots/{name}"
+        attrs = []
+        for label, (ds, col) in XDMF_SCALARS.items():
+            num, prec = _NUMBER[str(g[ds].dtype)]
+            if col is None:
+                item = (f'<DataItem Dimensions="{n}" NumberType="{num}" Precision="{prec}" '
+                        f'Format="HDF">{loc}/{ds}</DataItem>')
+            else:
+                ncomp = g[ds].shape[1]
+                item = (f'<DataItem ItemType="HyperSlab" Dimensions="{n} 1" Type="HyperSlab">'
+                        f'<DataItem Dimensions="3 2" Format="XML">0 {col} 1 1 {n} 1</DataItem>'
+                        f'<DataItem Dimensions="{n} {ncomp}" NumberType="{num}" '
+                        f'Precision="{prec}" Format="HDF">{loc}/{ds}</DataItem></DataItem>')
+            attrs.append(f'<Attribute Name="{label}" AttributeType="Scalar" Center="Node">'
+                         f'{item}</Attribute>')
+        grids.append(
+            f'<Grid Name="{name}" GridType="Uniform"><Time Value="{float(g.attrs["tb"])!r}"/>'
+            f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>'
+            f'<Geometry GeometryType="XY"><DataItem Dimensions="{n} 2" NumberType="Float" '
+            f'Precision="8" Format="HDF">{loc}/x</DataItem></Geometry>'
+            + "".join(attrs) + "</Grid>")
+    text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0"><Domain>'
+            '<Grid Name="psph" GridType="Collection" CollectionType="Temporal">\n'
+            + "\n".join(grids) + "\n</Grid></Domain></Xdmf>\n")
+    tmp = xpath + ".tmp"
+    with open(tmp, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, xpath)
+    return xpath
+
+
+def read_snapshot(path: str, index: int | None = None):
+    """Read one snapshot for a restart.
+
+    Parameters
+    ----------
+    path : str
+        Output file of an earlier run.
+    index : int, optional
+        Snapshot number (position in the sorted group names; negative counts from the end);
+        default the last.
+
+    Returns
+    -------
+    dict
+        ``config`` (TOML text), ``my0``, ``attrs`` of the snapshot, its ``name``, and the
+        particle arrays of :data:`SNAPSHOT_FIELDS`.
+    """
+    with h5py.File(path, "r") as f:
+        names = sorted(f["snapshots"])
+        if not names:
+            raise OutputExists(f"{path}: holds no snapshot to restart from")
+        k = len(names) - 1 if index is None else index
+        try:
+            name = names[k]
+        except IndexError:
+            raise OutputExists(f"{path}: no snapshot {k} (it holds {len(names)})") from None
+        g = f["snapshots"][name]
+        out = {key: g[key][:] for key in SNAPSHOT_FIELDS if key in g}
+        out.update(config=f.attrs["config"], my0=float(f.attrs["my0"]), name=name,
+                   attrs={a: g.attrs[a] for a in g.attrs})
+    return out

@@ -71,6 +71,13 @@ def pair_pass(n, x, v, m, kind, offsets, nbr, h, cf, cg, gk, continuity, mirror,
 
 
 @nb.njit(cache=True)
+def pressures(n, rho, rho0, b, p):
+    """P_i from (5) for every particle."""
+    for i in range(n):
+        p[i] = pressure(rho[i], rho0, b)
+
+
+@nb.njit(cache=True)
 def correction(n, x, m, rho, offsets, nbr, fw, enabled, minv):
     """Inverse of M_i = sum_j S_j grad W_ij (x) (x_j - x_i), stored as (xx, yy, xy).
 

@@ -1,0 +1,141 @@
+"""Output: identical files on 1 and 2 ranks, exact restart, crash safety, XDMF."""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+import pytest
+
+from test_cli import MPIRUN, ROOT, psph
+
+SCENE = ["--quiet", "--set", "sph.d=2.5e-3", "--set", "sph.cs=20.0", "--set", "time.tb_end=0.3",
+         "--set", "output.snapshot_every_tb=0.1"]
+needs_mpi = pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
+
+
+def snapshots(path):
+    """{name: {field: array sorted by id}} and the diagnostics of a run file."""
+    out = {}
+    with h5py.File(path, "r") as f:
+        for name in sorted(f["snapshots"]):
+            g = f["snapshots"][name]
+            order = np.argsort(g["id"][:])
+            out[name] = {k: g[k][:][order] for k in g if k != "rank"}
+            out[name]["attrs"] = (g.attrs["step"], g.attrs["time"])
+        diag = {k: f["diagnostics"][k][:] for k in f["diagnostics"]}
+    return out, diag
+
+
+def assert_same_run(a, b, diagnostics=True):
+    sa, da = snapshots(a)
+    sb, db = snapshots(b)
+    assert list(sa) == list(sb) and len(sa) >= 4
+    for name in sa:
+        assert sa[name]["attrs"] == sb[name]["attrs"]
+        for k in sa[name]:
+            if k != "attrs":
+                assert np.array_equal(sa[name][k], sb[name][k]), f"{name}/{k}"
+    if diagnostics:
+        for k in ("step", "time", "runout", "height", "max_speed"):
+            assert np.array_equal(da[k], db[k]), k
+
+
+@pytest.fixture(scope="module")
+def serial_run(tmp_path_factory):
+    path = tmp_path_factory.mktemp("io") / "serial.h5"
+    r = psph(*SCENE, "--output", str(path))
+    assert r.returncode == 0, r.stderr
+    return path
+
+
+@needs_mpi
+def test_one_and_two_ranks_write_identical_snapshots(serial_run, tmp_path):
+    two = tmp_path / "two.h5"
+    r = psph(*SCENE, "--output", str(two), mpi=2)
+    assert r.returncode == 0, r.stderr
+    assert_same_run(serial_run, two, diagnostics=False)
+    with h5py.File(two, "r") as f:
+        g = f["snapshots"][sorted(f["snapshots"])[-1]]
+        assert set(np.unique(g["rank"][:])) == {0, 1} and f.attrs["n_ranks"] == 2
+
+
+def test_restart_in_place_is_bitwise(serial_run, tmp_path):
+    copy = tmp_path / "restarted.h5"
+    shutil.copy(serial_run, copy)
+    r = psph("--quiet", "--restart", str(copy), "--snapshot", "1")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(serial_run, copy)
+
+
+@needs_mpi
+def test_restart_on_two_ranks_into_a_new_file_is_bitwise(serial_run, tmp_path):
+    new = tmp_path / "cont.h5"
+    r = psph("--quiet", "--restart", str(serial_run), "--snapshot", "2", "--output", str(new),
+             mpi=2)
+    assert r.returncode == 0, r.stderr
+    sa, _ = snapshots(serial_run)
+    sb, _ = snapshots(new)
+    names = sorted(sa)
+    assert len(sb) == 2     # the restart snapshot and the one after it
+    for na, nb in zip(names[2:], sorted(sb)):
+        for k in sa[na]:
+            if k != "attrs":
+                assert np.array_equal(sa[na][k], sb[nb][k]), f"{na}/{k}"
+
+
+def test_restart_refuses_physics_changes(serial_run):
+    r = psph("--restart", str(serial_run), "--set", "sph.cs=40")
+    assert r.returncode == 2 and "only time, output, parallel" in r.stderr
+
+
+def test_xdmf_points_at_datasets_of_matching_shape(serial_run):
+    xdmf = str(serial_run).replace(".h5", ".xdmf")
+    root = ET.parse(xdmf).getroot()
+    grids = root.findall("./Domain/Grid/Grid")
+    with h5py.File(serial_run, "r") as f:
+        assert len(grids) == len(f["snapshots"])
+        for grid in grids:
+            n = int(grid.find("Topology").get("NumberOfElements"))
+            assert grid.find("Topology").get("TopologyType") == "Polyvertex"
+            float(grid.find("Time").get("Value"))
+            items = grid.findall(".//DataItem[@Format='HDF']")
+            assert len(items) == 11
+            for item in items:
+                fname, dset = item.text.strip().split(":")
+                assert fname == os.path.basename(serial_run)
+                dims = tuple(int(v) for v in item.get("Dimensions").split())
+                assert f[dset].shape == dims and dims[0] == n
+
+
+@pytest.mark.parametrize("ranks, delay", [(1, 6.0), (1, 9.0), (2, 8.0)])
+def test_sigkill_leaves_a_readable_file(tmp_path, ranks, delay):
+    if ranks > 1 and MPIRUN is None:
+        pytest.skip("no mpirun")
+    path = tmp_path / "killed.h5"
+    cmd = [sys.executable, "-m", "psph", "--quiet", "--set", "sph.d=2.5e-3", "--set",
+           "sph.cs=20.0", "--set", "time.tb_end=100", "--set", "output.snapshot_every_tb=0.02",
+           "--output", str(path)]
+    if ranks > 1:
+        cmd = [MPIRUN, "-n", str(ranks), *cmd]
+    proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    with h5py.File(path, "r") as f:
+        names = sorted(f["snapshots"])
+        assert len(names) >= 2
+        n = None
+        for name in names:
+            g = f["snapshots"][name]
+            ids = np.sort(g["id"][:])
+            n = n or len(ids)
+            assert np.array_equal(ids, np.arange(n)), name
+            assert np.isfinite(g["x"][:]).all()
+        lengths = {f["diagnostics"][k].shape[0] for k in f["diagnostics"]}
+        assert len(lengths) == 1 and lengths.pop() >= len(names)
