@@ -75,8 +75,17 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "material": {
         "model": Key("hypoplastic", str, "-",
-                     "stress model: the paper's stationary hypoplastic deviator (4)/(17)",
-                     None, ("hypoplastic",)),
+                     "stress model: the paper's stationary hypoplastic deviator (4)/(17), or "
+                     "the elastic-perfectly-plastic Drucker-Prager model of Bui et al. (2008)",
+                     None, ("hypoplastic", "drucker_prager")),
+        "youngs_modulus": Key(0.84e6, float, "Pa", "Young's modulus E (drucker_prager)",
+                              _positive),
+        "poisson": Key(0.3, float, "-", "Poisson's ratio (drucker_prager)",
+                       lambda v: None if 0 <= v < 0.5 else "must lie in [0, 0.5)"),
+        "psi_deg": Key(0.0, float, "deg",
+                       "dilatancy angle psi (drucker_prager; only 0 is implemented: plastic "
+                       "flow without volume change)",
+                       lambda v: None if v == 0 else "only psi = 0 is implemented"),
         "rho_s": Key(2650.0, float, "kg/m^3", "grain (solid) density", _positive),
         "porosity": Key(0.35, float, "-", "porosity; rho0 = (1 - porosity) rho_s", _open01),
         "phi_deg": Key(28.0, float, "deg", "internal friction angle", _angle),

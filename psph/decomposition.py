@@ -318,6 +318,15 @@ class Distributor:
             out[f] = a.copy() if self.size == 1 else np.concatenate(self.comm.allgather(a))
         return out
 
+    def solo(self) -> "Distributor":
+        """A one-rank Distributor of this rank alone (COMM_SELF)."""
+        return Distributor(self.MPI.COMM_SELF)
+
+    def barrier(self) -> None:
+        """Wait for every rank."""
+        if self.size > 1:
+            self.comm.Barrier()
+
     def abort(self, code: int = 1) -> None:
         """End every rank (used on an uncaught error)."""
         self.comm.Abort(code)

@@ -57,6 +57,40 @@ snapshot:
 
 DIAG_TAIL = """
 The runout is measured from the left wall's face (x = 0); (L − L0)/L0 uses it directly.
+Isolated particles thrown ahead of the front have no granular neighbour inside h and do not
+count.
+
+## Beside the HDF5 file: RUN.xdmf
+
+A temporal collection of Polyvertex grids, one per snapshot, pointing into the HDF5 file:
+`x` as XY geometry, and as point scalars `id`, `kind`, `rank`, `rho`, `p`, `vx`, `vy`,
+`sxx`, `syy`, `sxy` (hyperslabs of `v` and `s`). Open it in ParaView or VisIt; it is rewritten
+(atomically) after each snapshot.
+
+## Restart
+
+`python -m psph --restart RUN.h5 [--snapshot K] [--output NEW.h5]` continues from snapshot K
+(default the last) with the configuration stored in the file; only `time.*`, `output.*` and
+`parallel.*` may be changed with `--set` (e.g. a later `time.tb_end`). Without `--output` it
+continues in RUN.h5 itself, first dropping the snapshots and diagnostics after K. Each snapshot
+holds the whole state (positions, both Verlet levels of velocity and density, deviator, mass),
+so the continuation is bitwise identical to the uninterrupted run, on the same or another rank
+count (`tests/test_io.py`).
+
+## Crash safety
+
+The file is flushed after every snapshot and is not touched between snapshots, so a run
+killed at any moment outside the few milliseconds of a snapshot write leaves a file that opens
+and holds every completed snapshot (`tests/test_io.py::test_sigkill_leaves_a_readable_file`
+kills runs with SIGKILL at several moments). An existing file is never replaced without
+`--overwrite`; when no output path is given, `psph_run.h5` is taken, or `psph_run-1.h5`, … if
+it exists.
+
+## Pictures
+
+`python -m psph.plot RUN.h5 [--snapshots K ...] [--outdir DIR]` writes PNGs: particles coloured
+by speed and by pressure at the chosen snapshots (default first, middle, last), and E_p and
+10 E_k against t_b (the paper's Fig. 3).
 """
 
 

@@ -23,6 +23,28 @@ def initial_share(cfg: Config, dist: Distributor):
     return sc.ids[blocks], sc.kind[blocks], sc.state[blocks]
 
 
+def compile_kernels(cfg: Config, dist: Distributor) -> None:
+    """Compile (or load from numba's cache) every kernel on rank 0 first, then the others.
+
+    Several ranks compiling at once would each spend the compile time and could race on the
+    on-disk cache; here rank 0 runs two steps of a tiny copy of the scene on its own while
+    the other ranks wait, and afterwards every rank loads the cached machine code.
+    """
+    if dist.size == 1:
+        return
+    if dist.rank == 0:
+        tiny = Config({**cfg.as_dict(),
+                       "scene": {**cfg.as_dict()["scene"], "length": 16 * cfg.sph.d,
+                                 "height": 8 * cfg.sph.d, "floor_length": 0.0},
+                       "time": {**cfg.as_dict()["time"], "max_steps": 2}})
+        solo = dist.solo()
+        sim = Simulation(tiny, solo, *initial_share(tiny, solo))
+        sim.step()
+        sim.step()
+        Diagnostics(sim).record()
+    dist.barrier()
+
+
 def restart_share(snap: dict, dist: Distributor):
     """This rank's block of a snapshot read by :func:`psph.io.read_snapshot`, packed."""
     rows = np.array_split(np.arange(len(snap["id"])), dist.size)[dist.rank]
@@ -77,6 +99,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     """
     say = (lambda *a: print(*a, flush=True)) if dist.rank == 0 and not quiet else (lambda *a: None)
     t_start = time.perf_counter()
+    compile_kernels(cfg, dist)
     if restart is None:
         sim = Simulation(cfg, dist, *initial_share(cfg, dist))
         diag = Diagnostics(sim)
@@ -141,12 +164,14 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     loop = time.perf_counter() - t_loop
     phases = dist.sum_array(np.array([sim.timers.t[k] for k in PHASES])) / dist.size
     final = {k: v[-1] for k, v in diag.records.items()}
+    ghosts = dist.allsum_int(sim.parts.n - sim.parts.n_owned)
     nsteps = sim.step_count - steps0
     summary = {
         "steps": nsteps, "wall_s": wall, "loop_s": loop, "n_particles": n_total,
         "n_granular": n_gran, "particle_steps_per_s": nsteps * n_total / loop if loop else 0.0,
         "final": final, "phases": dict(zip(PHASES, phases)),
         "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
+        "ghost_share": ghosts / n_total,
     }
     if dist.rank == 0 and not quiet:
         print_summary(cfg, summary, output_path)
@@ -165,7 +190,8 @@ def print_summary(cfg: Config, s: dict, output_path) -> None:
         f"((L - L0)/L0 = {(f['runout'] - L0) / L0:.3f})   final height {f['height'] * 1e3:.2f} mm "
         f"(H/H0 = {f['height'] / H0:.3f})",
         f"  Ep {f['Ep']:.4f}  Ek {f['Ek']:.3g}  max speed {f['max_speed']:.3g} m/s  "
-        f"list rebuilds {s['rebuilds']}  rebalances {s['rebalances']}  imbalance {f['imbalance']:.3f}",
+        f"list rebuilds {s['rebuilds']}  rebalances {s['rebalances']}  imbalance {f['imbalance']:.3f}  "
+        f"ghosts {100 * s['ghost_share']:.1f} % of particles",
         "  time per phase (mean over ranks):",
     ]
     tot = sum(s["phases"].values()) or 1.0

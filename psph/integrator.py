@@ -135,6 +135,11 @@ class Simulation:
         self.b = cfg.rho0 * cfg.sph.cs ** 2
         self.code = DEVIATOR_CODES[cfg.material.deviator]
         self.n_i1 = 3.0 if cfg.material.yield_invariant == "plane_strain" else 2.0
+        mat = cfg.material
+        self.shear_modulus = (mat.youngs_modulus / (2.0 * (1.0 + mat.poisson))
+                              if mat.model == "drucker_prager" else 0.0)
+        # fastest wave: sound (Cs) and, with elasticity, shear adds 4G/3 to the modulus
+        self.c_wave = (cfg.sph.cs ** 2 + 4.0 * self.shear_modulus / (3.0 * cfg.rho0)) ** 0.5
         self.mirror = cfg.scene.wall_stress == "mirror"
         # lambda_max = kappa rho0 h Cs: about a third of the explicit viscous limit
         # lambda dt / (2 rho h^2) <= 1/8 at dt = C_u d / Cs (docs/model.md, D7)
@@ -181,8 +186,9 @@ class Simulation:
         return self.dist.max2(local, 0.0)[0]
 
     def cfl_dt(self, vmax: float) -> float:
-        """CFL step dt = C_u d / (Cs + max |u|) (the paper's condition)."""
-        return self.cfg.sph.cfl * self.cfg.sph.d / (self.cfg.sph.cs + vmax)
+        """CFL step dt = C_u d / (c + max |u|), c = Cs (the paper's condition) or, for the
+        Drucker-Prager model, sqrt(Cs^2 + 4G/(3 rho0))."""
+        return self.cfg.sph.cfl * self.cfg.sph.d / (self.c_wave + vmax)
 
     # ---------------------------------------------------------------- physics
     def refresh_derived(self) -> None:
@@ -207,7 +213,7 @@ class Simulation:
         mat = cfg.material
         ops.stress(n, p.x, p.v, p.m, p.rho, p.kind, p.minv, off, nbr, w, fw, cfg.rho0, self.b,
                    mat.c0, mat.eta, self.code, self.lam_max, self.alpha, self.kc, self.n_i1,
-                   self.mirror, p.vol, p.p, p.s)
+                   self.mirror, self.shear_modulus, self.dt, p.vol, p.p, p.s)
         tm.lap("stress")
         ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
                          off, nbr, fw, h, self.corr_force, cfg.sph.alpha_visc, cfg.sph.cs,

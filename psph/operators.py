@@ -22,7 +22,7 @@ import math
 import numba as nb
 
 from .kernels import dw, w_f
-from .stress import hypoplastic_deviator, pressure, relax
+from .stress import elastic_deviator, hypoplastic_deviator, pressure, relax
 
 
 @nb.njit(cache=True)
@@ -150,9 +150,10 @@ def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
 
 @nb.njit(cache=True)
 def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, code,
-           lam_max, alpha, kc, n_i1, mirror, vol, p, s):
-    """S = m/rho and pressure (5) for every particle; deviator (4)/(17) then relaxation (7)
-    for granular ones.
+           lam_max, alpha, kc, n_i1, mirror, shear_modulus, dt, vol, p, s):
+    """S = m/rho and pressure (5) for every particle; for granular ones the deviator —
+    hypoplastic (4)/(17) when ``shear_modulus`` is 0, else the elastic trial of the
+    Drucker-Prager model over ``dt`` — then relaxation (7).
 
     ``s`` holds the previous step's deviator on entry and the new one on return.  Boundary
     particles carry their own pressure and, with ``mirror``, the Shepard average of the
@@ -166,9 +167,13 @@ def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, c
         if kind[i] != 0:
             continue
         lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
-        exy = 0.5 * (lxy + lyx)
-        sxx, syy, sxy = hypoplastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lyy, exy,
-                                             p[i], c0, eta, code, lam_max)
+        if shear_modulus > 0.0:
+            sxx, syy, sxy = elastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx, lyy,
+                                             shear_modulus, dt)
+        else:
+            exy = 0.5 * (lxy + lyx)
+            sxx, syy, sxy = hypoplastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lyy, exy,
+                                                 p[i], c0, eta, code, lam_max)
         sxx, syy, sxy = relax(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1)
         s[i, 0] = sxx
         s[i, 1] = syy

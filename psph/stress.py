@@ -94,6 +94,25 @@ def hypoplastic_deviator(sxx, syy, sxy, exx, eyy, exy, p, c0, eta, code, lam_max
 
 
 @nb.njit(cache=True, inline="always")
+def elastic_deviator(sxx, syy, sxy, lxx, lxy, lyx, lyy, g, dt):
+    """Trial deviator of the elastic-perfectly-plastic model (Bui et al. 2008), one step.
+
+    ds/dt = 2G e + W s - s W (Jaumann rate), e the in-plane deviatoric strain rate,
+    W = (L - L^T)/2 the spin, L^{ab} = du^a/dx^b; forward Euler over dt.  The return to the
+    yield surface is :func:`relax` (radial, P unchanged: plastic flow with psi = 0).
+    """
+    i1 = lxx + lyy
+    exx = lxx - 0.5 * i1
+    eyy = lyy - 0.5 * i1
+    exy = 0.5 * (lxy + lyx)
+    w = 0.5 * (lxy - lyx)
+    rxx = 2.0 * w * sxy
+    rxy = w * (syy - sxx)
+    return (sxx + dt * (2.0 * g * exx + rxx), syy + dt * (2.0 * g * eyy - rxx),
+            sxy + dt * (2.0 * g * exy + rxy))
+
+
+@nb.njit(cache=True, inline="always")
 def relax(sxx, syy, sxy, p, alpha, kc, eta, n_i1):
     """Drucker-Prager stress relaxation (7) with the sign of I_sigma1 = -n P resolved.
 

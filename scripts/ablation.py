@@ -31,6 +31,8 @@ VARIANTS = [
     ("D6 paper deviator (17)", ["material.deviator=\"paper\""]),
     ("D6 explicit deviator", ["material.deviator=\"explicit\""]),
     ("D7 no viscosity ceiling", ["material.visc_cap=0.0"]),
+    ("D7 ceiling kappa = 1", ["material.visc_cap=1.0"]),
+    ("D7 ceiling kappa = 2", ["material.visc_cap=2.0"]),
     ("D8 paper invariant (2-D)", ["material.yield_invariant=\"paper\""]),
     ("D12 square lattice", ["scene.lattice=\"square\""]),
     ("all paper choices", ["sph.density=\"summation\"", "sph.gradient_kernel=\"paper\"",
