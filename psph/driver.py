@@ -159,6 +159,9 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         last_tb = out.f["snapshots"][sorted(out.f["snapshots"])[-1]].attrs["tb"]
         if last_tb < sim.tb - eps:
             out.write_snapshot(sim)
+        # cost of this (part of the) run, for speed-against-error studies
+        out.f.attrs["wall_s"] = dist.bcast(time.perf_counter() - t_start)
+        out.f.attrs["steps"] = sim.step_count - steps0
         out.close()
     wall = time.perf_counter() - t_start
     loop = time.perf_counter() - t_loop

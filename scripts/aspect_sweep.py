@@ -1,0 +1,101 @@
+"""Aspect-ratio sweep: runout and final height of columns a = H0/L0 from 0.5 to 8, against the
+published scaling laws (Lube et al. 2005; Balmforth & Kerswell 2005).
+
+Usage: .venv/bin/python scripts/aspect_sweep.py [--a 0.5 1 2 4 8] [--L0 0.04] [--per-side 16]
+                                                [--set KEY=VALUE ...] [--outdir docs/figures]
+
+Each column is L0 long and a L0 high against a wall at x = 0, resolved by --per-side
+particles across its shorter side, Cs = max(30, 15 sqrt(g H0)) m/s, run to t_b = --tb.
+The runout L is the front of the connected material (the ``runout`` diagnostic: isolated
+grains do not count), H the top of the same material. The two regimes are fitted by power
+laws over a <= 2 and a >= 2.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from runs import parse_sweep_args, results, run_all  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--a", type=float, nargs="+", default=[0.5, 1.0, 2.0, 4.0, 8.0])
+    ap.add_argument("--L0", type=float, default=0.04)
+    ap.add_argument("--per-side", type=int, default=16)
+    ap.add_argument("--tb", type=float, default=6.0)
+    args = parse_sweep_args(ap)
+    jobs = []
+    for a in args.a:
+        H0 = a * args.L0
+        d = min(args.L0, H0) / args.per_side
+        cs = max(30.0, 15.0 * math.sqrt(9.81 * H0))
+        jobs.append(dict(path=os.path.join(args.outdir, f"aspect{args.tag}-{a:g}.h5"),
+                         reuse=args.reuse,
+                         overrides=[f"scene.length={args.L0!r}", f"scene.height={H0!r}",
+                                    f"sph.d={d!r}", f"sph.cs={cs!r}", f"time.tb_end={args.tb!r}",
+                                    "output.snapshot_every_tb=1.0", *args.overrides]))
+    paths = run_all(jobs, args.jobs)
+    rows, pts = [], []
+    for a, path in zip(args.a, paths):
+        r = results(path)
+        run_out = (r["runout"] - args.L0) / args.L0
+        h = r["height"] / args.L0
+        pts.append((a, run_out, h))
+        rows.append(f"| {a:g} | {run_out:.3f} | {h:.3f} | {r['Ek']:.2g} | {r['n']} | "
+                    f"{r['wall_s']:.0f} |")
+    pts = np.array(pts)
+    small, large = pts[pts[:, 0] <= 2.0], pts[pts[:, 0] >= 2.0]
+    fit = {}
+    for name, sub in (("small", small), ("large", large)):
+        if len(sub) >= 2:
+            kr, cr = np.polyfit(np.log(sub[:, 0]), np.log(sub[:, 1]), 1)
+            kh, ch = np.polyfit(np.log(sub[:, 0]), np.log(sub[:, 2]), 1)
+            fit[name] = {"runout_exponent": kr, "runout_prefactor": math.exp(cr),
+                         "height_exponent": kh, "height_prefactor": math.exp(ch)}
+    table = ["| a | (L - L0)/L0 | H/L0 | E_k at end | particles | wall (s) |",
+             "|---|---|---|---|---|---|", *rows, "",
+             "| regime | runout exponent | runout prefactor | height exponent | "
+             "height prefactor |", "|---|---|---|---|---|"]
+    for name, f in fit.items():
+        table.append(f"| {name} a | {f['runout_exponent']:.2f} | {f['runout_prefactor']:.2f} | "
+                     f"{f['height_exponent']:.2f} | {f['height_prefactor']:.2f} |")
+    table.append("| Lube et al. 2005 | 1 (small a), 2/3 (large a) | 1.2–1.8, 1.9–2.3 | "
+                 "1 (small a), 1/3–2/5 (large a) | – |")
+    text = "\n".join(table)
+    print(text)
+    with open(os.path.join(args.outdir, f"aspect{args.tag}.md"), "w") as fh:
+        fh.write(f"`scripts/aspect_sweep.py` (L0 = {args.L0} m, {args.per_side} particles across "
+                 f"the shorter side, t_b = {args.tb}, extra settings {args.overrides}):\n\n"
+                 f"{text}\n")
+    with open(os.path.join(args.outdir, f"aspect{args.tag}.json"), "w") as fh:
+        json.dump({"points": pts.tolist(), "fit": fit}, fh, indent=1)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    aa = np.geomspace(0.4, 10, 100)
+    ax = axs[0]
+    ax.loglog(pts[:, 0], pts[:, 1], "o", label="psph")
+    ax.fill_between(aa, 1.2 * aa, 1.8 * aa, where=aa <= 2.8, alpha=0.2, color="C1",
+                    label=r"Lube 2005: $\lambda_1 a$, $\lambda_1$ 1.2–1.8")
+    ax.fill_between(aa, 1.9 * aa ** (2 / 3), 2.3 * aa ** (2 / 3), where=aa >= 1.8, alpha=0.2,
+                    color="C2", label=r"$\lambda_2 a^{2/3}$, $\lambda_2$ 1.9–2.3")
+    ax.set(xlabel="a = H0/L0", ylabel="(L - L0)/L0")
+    ax.legend(fontsize=8)
+    ax = axs[1]
+    ax.loglog(pts[:, 0], pts[:, 2], "o", label="psph")
+    ax.loglog(aa[aa <= 1.2], aa[aa <= 1.2], "C1-", label="H/L0 = a")
+    ax.loglog(aa[aa >= 1.2], 1.2 ** (1 - 0.4) * aa[aa >= 1.2] ** 0.4, "C2--",
+              label=r"$\propto a^{0.4}$ (slope only)")
+    ax.set(xlabel="a = H0/L0", ylabel="H/L0")
+    ax.legend(fontsize=8)
+    fig.savefig(os.path.join(args.outdir, f"aspect{args.tag}.png"), dpi=120, bbox_inches="tight")
+
+
+if __name__ == "__main__":
+    main()

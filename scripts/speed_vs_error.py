@@ -1,0 +1,118 @@
+"""Speed against error on the paper's column (a = 0.5): sweep resolution d and sound speed Cs.
+
+Usage: .venv/bin/python scripts/speed_vs_error.py [--d 2e-3 1.4e-3 1e-3] [--cs 15 30 60]
+                                                  [--tb 4] [--set KEY=VALUE ...] [--outdir DIR]
+
+For every (d, Cs) the default scene runs to t_b = --tb; recorded: wall time, particle-steps per
+second, runout (L - L0)/L0, final height H/H0 and the E_p(t_b) curve. Errors are taken against
+the most faithful run of the sweep (finest d, stiffest Cs) and against experiment: for a = 0.5
+Lube et al. (2005) give (L - L0)/L0 = lambda_1 a with lambda_1 = 1.2-1.8 (taken here as
+1.5 +- 0.3, i.e. 0.75 +- 0.15) and an undisturbed top, H/H0 = 1. The resolution study (the
+observed order of convergence at each Cs) uses the same runs. Writes speed_vs_error.md/.json
+and speed_vs_error.png (error against wall time, the Pareto front marked).
+"""
+import argparse
+import itertools
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from runs import parse_sweep_args, ep_error, results, run_all  # noqa: E402
+
+EXP_RUNOUT, EXP_RUNOUT_TOL, EXP_HEIGHT = 0.75, 0.15, 1.0
+
+
+def order(values, ratio):
+    """Observed order from three values at resolutions in a constant ratio (nan if none)."""
+    e1, e2 = abs(values[0] - values[1]), abs(values[1] - values[2])
+    if e1 == 0 or e2 == 0:
+        return float("nan")
+    return math.log(e1 / e2) / math.log(ratio)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--d", type=float, nargs="+", default=[2e-3, 1.4e-3, 1e-3])
+    ap.add_argument("--cs", type=float, nargs="+", default=[15.0, 30.0, 60.0])
+    ap.add_argument("--tb", type=float, default=4.0)
+    args = parse_sweep_args(ap)
+    grid = list(itertools.product(args.d, args.cs))
+    jobs = [dict(path=os.path.join(args.outdir, f"sve{args.tag}-d{d:g}-cs{cs:g}.h5"),
+                 reuse=args.reuse,
+                 overrides=[f"sph.d={d!r}", f"sph.cs={cs!r}", f"time.tb_end={args.tb!r}",
+                            "output.snapshot_every_tb=1.0", *args.overrides])
+            for d, cs in grid]
+    # costliest first, so the two workers finish together
+    order_idx = sorted(range(len(jobs)), key=lambda k: grid[k][1] / grid[k][0] ** 3, reverse=True)
+    paths = dict(zip(order_idx, run_all([jobs[k] for k in order_idx], args.jobs)))
+    res = {grid[k]: results(paths[k]) for k in range(len(grid))}
+    ref_key = (min(args.d), max(args.cs))
+    ref = res[ref_key]
+    L0, H0 = 0.1, 0.05
+    rows = []
+    for (d, cs), r in res.items():
+        ro = (r["runout"] - L0) / L0
+        hh = r["height"] / H0
+        rows.append({
+            "d": d, "cs": cs, "n": r["n"], "steps": r["steps"], "wall_s": r["wall_s"],
+            "pps": r["n"] * r["steps"] / r["wall_s"], "runout": ro, "height": hh,
+            "err_runout_ref": abs(ro - (ref["runout"] - L0) / L0),
+            "err_height_ref": abs(hh - ref["height"] / H0),
+            "err_ep_ref": ep_error(r, ref),
+            "err_runout_exp": abs(ro - EXP_RUNOUT), "err_height_exp": abs(hh - EXP_HEIGHT),
+        })
+    rows.sort(key=lambda x: x["wall_s"])
+    best = math.inf
+    for row in rows:        # Pareto front in (wall time, E_p error against the reference)
+        row["pareto"] = row["err_ep_ref"] < best
+        best = min(best, row["err_ep_ref"])
+    lines = ["| d (mm) | Cs (m/s) | particles | steps | wall (s) | particle-steps/s | (L-L0)/L0 | "
+             "H/H0 | err runout vs ref | err H vs ref | RMS E_p vs ref | err runout vs exp | "
+             "err H vs exp | Pareto |", "|" + "---|" * 14]
+    for r in rows:
+        lines.append(f"| {1e3 * r['d']:.2f} | {r['cs']:g} | {r['n']} | {r['steps']} | "
+                     f"{r['wall_s']:.1f} | {r['pps']:.3g} | {r['runout']:.3f} | {r['height']:.3f} | "
+                     f"{r['err_runout_ref']:.3f} | {r['err_height_ref']:.3f} | "
+                     f"{r['err_ep_ref']:.4f} | {r['err_runout_exp']:.3f} | "
+                     f"{r['err_height_exp']:.3f} | {'*' if r['pareto'] else ''} |")
+    conv = ["", "| Cs (m/s) | runout at d = " + ", ".join(f"{1e3 * d:g}" for d in args.d) +
+            " mm | observed order (runout) | H/H0 | observed order (H) |", "|---|---|---|---|---|"]
+    ds = sorted(args.d, reverse=True)
+    if len(ds) == 3:
+        ratio = ds[0] / ds[1]
+        for cs in args.cs:
+            ro = [(res[(d, cs)]["runout"] - L0) / L0 for d in ds]
+            hh = [res[(d, cs)]["height"] / H0 for d in ds]
+            conv.append(f"| {cs:g} | {', '.join(f'{v:.3f}' for v in ro)} | {order(ro, ratio):.2f} "
+                        f"| {', '.join(f'{v:.3f}' for v in hh)} | {order(hh, ratio):.2f} |")
+    text = "\n".join(lines + conv)
+    print(text)
+    with open(os.path.join(args.outdir, f"speed_vs_error{args.tag}.md"), "w") as fh:
+        fh.write(f"`scripts/speed_vs_error.py` (t_b = {args.tb}, reference d = "
+                 f"{1e3 * ref_key[0]:g} mm, Cs = {ref_key[1]:g} m/s; experiment: "
+                 f"(L-L0)/L0 = {EXP_RUNOUT} +- {EXP_RUNOUT_TOL}, H/H0 = 1; extra settings "
+                 f"{args.overrides}):\n\n{text}\n")
+    with open(os.path.join(args.outdir, f"speed_vs_error{args.tag}.json"), "w") as fh:
+        json.dump(rows, fh, indent=1)
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axs = plt.subplots(1, 2, figsize=(10, 4))
+    for ax, key, label in ((axs[0], "err_ep_ref", "RMS E_p error vs finest run"),
+                           (axs[1], "err_runout_exp", "|runout - experiment| / L0")):
+        for r in rows:
+            ax.loglog(r["wall_s"], max(r[key], 1e-5), "o", color="C3" if r["pareto"] else "C0")
+            ax.annotate(f"{1e3 * r['d']:.1f}/{r['cs']:g}", (r["wall_s"], max(r[key], 1e-5)),
+                        fontsize=7)
+        ax.set(xlabel="wall time (s)", ylabel=label)
+    axs[0].set_title("labels: d (mm) / Cs (m/s); red: Pareto front", fontsize=9)
+    fig.savefig(os.path.join(args.outdir, f"speed_vs_error{args.tag}.png"), dpi=120,
+                bbox_inches="tight")
+
+
+if __name__ == "__main__":
+    main()

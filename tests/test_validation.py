@@ -1,0 +1,42 @@
+"""A small validation case in the suite: the Bui et al. (2008) rod collapse with the
+Drucker-Prager model at a coarse resolution (d = 5 mm), against a stored expectation.
+
+The expectation (tests/data/bui2008_small.json) was produced by this very case; the tolerances
+are stated there. The test also checks the run against the experiment with a loose bound.
+"""
+import json
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from test_cli import ROOT, psph
+
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
+import validate_bui  # noqa: E402
+
+EXPECT = os.path.join(ROOT, "tests", "data", "bui2008_small.json")
+SEED = os.path.join(os.path.dirname(ROOT), "shared", "seed")
+ARGS = ["--set", "sph.d=5e-3", "--set", "time.tb_end=4.0", "--set", "output.snapshot_every_tb=4.0"]
+
+
+@pytest.mark.skipif(not os.path.exists(os.path.join(SEED, "bui2008_surface.csv")),
+                    reason="no experimental data beside the checkout")
+def test_bui2008_small_against_stored_expectation(tmp_path):
+    path = tmp_path / "bui.h5"
+    r = psph(os.path.join(ROOT, "run", "bui2008.toml"), "--quiet", "--output", str(path), *ARGS)
+    assert r.returncode == 0, r.stderr
+    exp_s = validate_bui.load_csv("bui2008_surface.csv")
+    exp_f = validate_bui.load_csv("bui2008_failure.csv")
+    got = validate_bui.evaluate(str(path), 5e-3, 0.2, 0.1, exp_s, exp_f)
+    with open(EXPECT) as fh:
+        want = json.load(fh)
+    tol = want["tolerance"]
+    for key in ("rms_mm", "runout_m", "wall_height_m"):
+        assert got[key] == pytest.approx(want[key], rel=tol[key]), key
+    # and it is a granular collapse near the experiment, not just a repeatable one
+    assert got["rms_mm"] < 15.0
+    assert abs(got["runout_m"] - got["runout_exp_m"]) < 0.1
+    assert got["Ek"] < 1e-2
+    assert np.isfinite(got["failure_angle_deg"])
