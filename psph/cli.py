@@ -13,7 +13,7 @@ import sys
 #: resolution and a softer sound speed, sized to finish in about 3 minutes on 2 ranks of a
 #: 2-core machine.  run/paper_column.toml holds the paper's full settings.
 DEFAULT_SCENE = {
-    "sph": {"d": 0.78e-3, "cs": 30.0},
+    "sph": {"d": 1.0e-3, "cs": 60.0},
 }
 
 
