@@ -69,10 +69,10 @@ class Diagnostics:
         self._maxes = np.zeros(3)
         self.records = {k: [] for k in FIELDS}
         self.n_flushed = 0
+        self.my0 = my0
         if my0 is None:
             self.measure()
-            my0 = float(self._gsum[0])
-        self.my0 = my0
+            self.my0 = float(self._gsum[0])
 
     def measure(self) -> dict:
         """Reduce the current state; return one record (a dict over FIELDS)."""
@@ -82,7 +82,7 @@ class Diagnostics:
         self._gsum = sim.dist.sum_array(self._sums)
         gmax = sim.dist.max_array(self._maxes)
         half = 0.5 * sim.cfg.sph.d
-        my0 = getattr(self, "my0", None) or float(self._gsum[0])
+        my0 = self.my0 if self.my0 is not None else float(self._gsum[0])
         return {
             "step": sim.step_count, "time": sim.t, "tb": sim.tb,
             "Ek": self._gsum[1] / (my0 * sim.cfg.scene.g),
