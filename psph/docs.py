@@ -39,7 +39,8 @@ field registries by `python -m psph.docs`.
 
 Groups numbered from `000000` in the order written, at t_b = 0, every
 `output.snapshot_every_tb`, and at the end. Attributes: `time` (s), `tb` (t/√(H0/g)), `step`,
-`dt` (s, the next step). Each holds one row per particle (granular and boundary), ranks' rows
+`dt` (s, the next step), and `complete` = true, set only once the whole snapshot is written
+(a group without it is the remains of a run killed while writing; psph's readers skip it). Each holds one row per particle (granular and boundary), ranks' rows
 one after another (sort by `id` to compare runs):
 
 | dataset | shape | dtype | units | meaning |
@@ -83,7 +84,11 @@ count (`tests/test_io.py`).
 The file is flushed after every snapshot and is not touched between snapshots, so a run
 killed at any moment outside the few milliseconds of a snapshot write leaves a file that opens
 and holds every completed snapshot (`tests/test_io.py::test_sigkill_leaves_a_readable_file`
-kills runs with SIGKILL at several moments). An existing file is never replaced without
+kills runs with SIGKILL at several moments). A run killed during the few milliseconds of a
+snapshot write may leave that one group without its `complete` mark. Before the mark existed,
+about one kill in a hundred failed that test (the failure was not captured); a half-written
+last group, the likely cause, is now told apart and skipped. HDF5 1.10 without SWMR gives no
+guarantee for a kill in the middle of a metadata write. An existing file is never replaced without
 `--overwrite`; when no output path is given, `psph_run.h5` is taken, or `psph_run-1.h5`, … if
 it exists.
 

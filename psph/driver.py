@@ -12,7 +12,7 @@ from .config import Config
 from .decomposition import Distributor
 from .diagnostics import Diagnostics
 from .integrator import PHASES, Simulation
-from .io import Output
+from .io import Output, complete_snapshots
 from .particles import STATE_WIDTH
 
 
@@ -156,7 +156,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         diag.record()
     if out:
         out.append_diagnostics(diag.unflushed())
-        last_tb = out.f["snapshots"][sorted(out.f["snapshots"])[-1]].attrs["tb"]
+        last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
         if last_tb < sim.tb - eps:
             out.write_snapshot(sim)
         # cost of this (part of the) run, for speed-against-error studies

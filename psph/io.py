@@ -111,6 +111,10 @@ class Output:
                 data = np.full(n, dist.rank, np.int32) if attr is None else getattr(p, attr)[:n]
                 ds[off:off + n] = data
         self.f.flush()
+        # only now is the snapshot marked whole: a run killed while writing it leaves a
+        # group without the mark, which readers skip
+        g.attrs["complete"] = True
+        self.f.flush()
         if dist.rank == 0:
             write_xdmf(self.path, self.f)
         return name
@@ -119,7 +123,7 @@ class Output:
         """Drop snapshots and diagnostics later than ``step`` (before a restart from it)."""
         snaps = self.f["snapshots"]
         for name in sorted(snaps):
-            if snaps[name].attrs["step"] > step:
+            if snaps[name].attrs["step"] > step or not is_complete(snaps[name]):
                 del snaps[name]
         g = self.f["diagnostics"]
         keep = int(np.searchsorted(g["step"][:], step, side="right"))
@@ -155,7 +159,7 @@ def write_xdmf(h5path: str, f) -> str:
     base = os.path.basename(h5path)
     xpath = os.path.splitext(h5path)[0] + ".xdmf"
     grids = []
-    for name in sorted(f["snapshots"]):
+    for name in complete_snapshots(f):
         g = f["snapshots"][name]
         n = g["id"].shape[0]
         loc = f"{base}:/snapshots/{name}"
@@ -189,6 +193,16 @@ def write_xdmf(h5path: str, f) -> str:
     return xpath
 
 
+def is_complete(group) -> bool:
+    """Whether a snapshot group was written to the end (attribute ``complete``)."""
+    return bool(group.attrs.get("complete", False))
+
+
+def complete_snapshots(f) -> list[str]:
+    """Sorted names of the complete snapshots of an open file."""
+    return [n for n in sorted(f["snapshots"]) if is_complete(f["snapshots"][n])]
+
+
 def read_snapshot(path: str, index: int | None = None):
     """Read one snapshot for a restart.
 
@@ -207,9 +221,9 @@ def read_snapshot(path: str, index: int | None = None):
         particle arrays of :data:`SNAPSHOT_FIELDS`.
     """
     with h5py.File(path, "r") as f:
-        names = sorted(f["snapshots"])
+        names = complete_snapshots(f)
         if not names:
-            raise OutputExists(f"{path}: holds no snapshot to restart from")
+            raise OutputExists(f"{path}: holds no complete snapshot to restart from")
         k = len(names) - 1 if index is None else index
         try:
             name = names[k]

@@ -78,8 +78,10 @@ def main(argv=None) -> int:
     stem = os.path.splitext(os.path.basename(args.run))[0]
     outdir = args.outdir or os.path.dirname(os.path.abspath(args.run))
     os.makedirs(outdir, exist_ok=True)
+    from .io import complete_snapshots
+
     with h5py.File(args.run, "r") as f:
-        names = sorted(f["snapshots"])
+        names = complete_snapshots(f)
         if not names:
             print(f"psph.plot: error: {args.run}: no snapshots", file=sys.stderr)
             return 2

@@ -24,6 +24,7 @@ def snapshots(path):
     with h5py.File(path, "r") as f:
         for name in sorted(f["snapshots"]):
             g = f["snapshots"][name]
+            assert g.attrs["complete"]
             order = np.argsort(g["id"][:])
             out[name] = {k: g[k][:][order] for k in g if k != "rank"}
             out[name]["attrs"] = (g.attrs["step"], g.attrs["time"])
@@ -112,8 +113,17 @@ def test_xdmf_points_at_datasets_of_matching_shape(serial_run):
                 assert f[dset].shape == dims and dims[0] == n
 
 
-@pytest.mark.parametrize("ranks, delay", [(1, 6.0), (1, 9.0), (2, 8.0)])
-def test_sigkill_leaves_a_readable_file(tmp_path, ranks, delay):
+def completed_snapshots(xdmf):
+    """Snapshots announced by the XDMF file, which is replaced atomically after each one."""
+    try:
+        with open(xdmf) as fh:
+            return fh.read().count("<Grid Name=\"0")
+    except FileNotFoundError:
+        return 0
+
+
+@pytest.mark.parametrize("ranks, wait_for, extra", [(1, 2, 0.0), (1, 3, 0.7), (2, 2, 0.3)])
+def test_sigkill_leaves_a_readable_file(tmp_path, ranks, wait_for, extra):
     if ranks > 1 and MPIRUN is None:
         pytest.skip("no mpirun")
     path = tmp_path / "killed.h5"
@@ -124,12 +134,21 @@ def test_sigkill_leaves_a_readable_file(tmp_path, ranks, delay):
         cmd = [MPIRUN, "-n", str(ranks), *cmd]
     proc = subprocess.Popen(cmd, cwd=ROOT, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    time.sleep(delay)
+    xdmf = str(path).replace(".h5", ".xdmf")
+    t0 = time.time()
+    while completed_snapshots(xdmf) < wait_for and time.time() - t0 < 300:
+        assert proc.poll() is None, "the run ended early"
+        time.sleep(0.05)
+    time.sleep(extra)            # kill at different moments of the step loop
+    seen = completed_snapshots(xdmf)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
+    assert seen >= wait_for
+    from psph.io import complete_snapshots
     with h5py.File(path, "r") as f:
-        names = sorted(f["snapshots"])
-        assert len(names) >= 2
+        names = complete_snapshots(f)
+        assert len(names) >= seen      # every snapshot completed before the kill is there
+        assert len(f["snapshots"]) - len(names) <= 1   # at most the one being written
         n = None
         for name in names:
             g = f["snapshots"][name]
