@@ -159,14 +159,14 @@ class Simulation:
         dist = self.dist
         dist.rebalance(self.parts, self.halo_width)
         self.n_rebalances += dist.size > 1
-        self._rebuild(force_balance=False)
+        self._rebuild()
 
-    def _rebuild(self, force_balance: bool = False) -> None:
+    def _rebuild(self) -> None:
         """Migrate, rebalance if the imbalance passes the threshold, rebuild halo and lists."""
         p, dist = self.parts, self.dist
         dist.migrate(p)
         imb = dist.measure_imbalance(p)
-        if force_balance or imb > self.cfg.parallel.rebalance_threshold:
+        if imb > self.cfg.parallel.rebalance_threshold:
             dist.rebalance(p, self.halo_width)
             dist.migrate(p)
             dist.measure_imbalance(p)
@@ -194,18 +194,22 @@ class Simulation:
     def refresh_derived(self) -> None:
         """Fill the derived fields (kernel values, summation density, P, neighbour counts) of
         the current state without advancing it, for output and diagnostics at the start."""
+        p = self.parts
+        self._pair_pass()
+        ops.pressures(p.n, p.rho, self.cfg.rho0, self.b, p.p)
+
+    def _pair_pass(self) -> None:
+        """Kernel values of every list entry and the density (or its rate), one sweep."""
         p, nl = self.parts, self.nlist
         ops.pair_pass(p.n, p.x, p.v, p.m, p.kind, nl.offsets, nl.nbr, self.h, self.cf, self.cg,
                       self.gk, self.continuity, self.mirror, nl.w, nl.fw, p.rho, p.drho, p.nnb)
-        ops.pressures(p.n, p.rho, self.cfg.rho0, self.b, p.p)
 
     def compute_forces(self) -> None:
         """All SPH passes of a step, ending with the accelerations of owned particles."""
         p, nl, cfg, tm = self.parts, self.nlist, self.cfg, self.timers
         n, h = p.n, self.h
         off, nbr, w, fw = nl.offsets, nl.nbr, nl.w, nl.fw
-        ops.pair_pass(n, p.x, p.v, p.m, p.kind, off, nbr, h, self.cf, self.cg, self.gk,
-                      self.continuity, self.mirror, w, fw, p.rho, p.drho, p.nnb)
+        self._pair_pass()
         tm.lap("density")
         if self.corr_strain or self.corr_force:
             ops.correction(n, p.x, p.m, p.rho, off, nbr, fw, True, p.minv)
