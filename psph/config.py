@@ -83,9 +83,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "poisson": Key(0.3, float, "-", "Poisson's ratio (drucker_prager)",
                        lambda v: None if 0 <= v < 0.5 else "must lie in [0, 0.5)"),
         "psi_deg": Key(0.0, float, "deg",
-                       "dilatancy angle psi (drucker_prager; only 0 is implemented: plastic "
-                       "flow without volume change)",
-                       lambda v: None if v == 0 else "only psi = 0 is implemented"),
+                       "dilatancy angle psi of the plastic potential (drucker_prager; 0 is "
+                       "plastic flow without volume change, psi = phi is associated flow)",
+                       lambda v: None if 0 <= v < 90 else "must lie in [0, 90) degrees"),
+        "k0": Key(1.0, float, "-",
+                  "earth-pressure coefficient of the initial geostatic stress, "
+                  "sigma_xx = k0 sigma_yy (drucker_prager; 1 is isotropic, 1 - sin(phi) is "
+                  "Jaky's K0 of a deposit at rest)",
+                  lambda v: None if 0 < v <= 1 else "must lie in (0, 1]"),
         "rho_s": Key(2650.0, float, "kg/m^3", "grain (solid) density", _positive),
         "porosity": Key(0.35, float, "-", "porosity; rho0 = (1 - porosity) rho_s", _open01),
         "phi_deg": Key(28.0, float, "deg", "internal friction angle", _angle),
@@ -337,6 +342,17 @@ def _check_consistency(cfg: Config, source: str) -> None:
     if sc.floor_length and sc.floor_length < sc.length:
         raise ConfigError(f"{source}: scene.floor_length = {sc.floor_length!r}: "
                           f"must be at least scene.length = {sc.length!r}")
+    mat = cfg.material
+    if mat.psi_deg > mat.phi_deg:
+        raise ConfigError(f"{source}: material.psi_deg = {mat.psi_deg!r}: must not exceed "
+                          f"material.phi_deg = {mat.phi_deg!r} (plastic work would be negative)")
+    if mat.psi_deg != 0.0 and mat.model != "drucker_prager":
+        raise ConfigError(f"{source}: material.psi_deg = {mat.psi_deg!r}: dilatancy needs "
+                          f"material.model = \"drucker_prager\"")
+    if mat.k0 != 1.0 and mat.model != "drucker_prager":
+        raise ConfigError(f"{source}: material.k0 = {mat.k0!r}: an anisotropic initial stress "
+                          f"needs material.model = \"drucker_prager\" (the hypoplastic "
+                          f"deviator holds no static shear)")
     n = (cfg.floor_length / d) * (sc.height / d)
     if n > 5e7:
         raise ConfigError(f"{source}: sph.d = {d!r}: about {n:.2g} particles, too many")

@@ -72,7 +72,7 @@ def halo_masks(x: np.ndarray, lo: float, hi: float, width: float):
 
 
 @nb.njit(cache=True)
-def _pack_ghost(idx, x, v, s, rho, buf):
+def _pack_ghost(idx, x, v, s, rho, ed, buf):
     for k in range(idx.shape[0]):
         i = idx[k]
         buf[k, 0] = x[i, 0]
@@ -83,10 +83,11 @@ def _pack_ghost(idx, x, v, s, rho, buf):
         buf[k, 5] = s[i, 1]
         buf[k, 6] = s[i, 2]
         buf[k, 7] = rho[i]
+        buf[k, 8] = ed[i]
 
 
 @nb.njit(cache=True)
-def _unpack_ghost(start, buf, x, v, s, rho):
+def _unpack_ghost(start, buf, x, v, s, rho, ed):
     for k in range(buf.shape[0]):
         i = start + k
         x[i, 0] = buf[k, 0]
@@ -97,6 +98,7 @@ def _unpack_ghost(start, buf, x, v, s, rho):
         s[i, 1] = buf[k, 5]
         s[i, 2] = buf[k, 6]
         rho[i] = buf[k, 7]
+        ed[i] = buf[k, 8]
 
 
 # ------------------------------------------------------------------------------ distributor
@@ -260,14 +262,14 @@ class Distributor:
         reqs = []
         for side, (dst, src) in enumerate(((self.left, self.right), (self.right, self.left))):
             _pack_ghost(self._send_idx[side], parts.x, parts.v, parts.s, parts.rho,
-                        self._send_buf[side])
+                        parts.ed, self._send_buf[side])
             blk = 1 - side
             reqs.append(self.comm.Isend([self._send_buf[side], MPI.DOUBLE], dest=dst, tag=40 + side))
             reqs.append(self.comm.Irecv([self._recv_buf[blk], MPI.DOUBLE], source=src, tag=40 + side))
         MPI.Request.Waitall(reqs)
         for blk in (0, 1):
             _unpack_ghost(self._recv_start[blk], self._recv_buf[blk], parts.x, parts.v, parts.s,
-                          parts.rho)
+                          parts.rho, parts.ed)
 
     # ---- reductions
     def max2(self, a: float, b: float) -> tuple[float, float]:

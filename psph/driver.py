@@ -57,6 +57,8 @@ def restart_share(snap: dict, dist: Distributor):
     state[:, 11] = snap["m"][rows]
     state[:, 12] = snap["rho"][rows]
     state[:, 13] = snap["rhop"][rows]
+    if "ed" in snap:
+        state[:, 14] = snap["ed"][rows]
     return snap["id"][rows], snap["kind"][rows], state
 
 

@@ -34,14 +34,15 @@ PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "inte
 
 
 @nb.njit(cache=True)
-def verlet(n_owned, kind, x, v, vp, acc, xref, rho, rhop, drho, continuity, rho_floor, dt,
+def verlet(n_owned, kind, x, v, vp, acc, xref, rho, rhop, drho, ed, continuity, rho_floor, dt,
            first_order):
     """Advance owned particles one step; return (max |v|, max |x - xref|).
 
     Verlet (Monaghan 2005): x^{n+1} = x^n + dt v^n + dt^2/2 a^n and
     v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step; with the
     continuity equation rho is advanced like v (boundary particles too: they do not move)
-    and kept at or above ``rho_floor`` (0 for no floor).
+    and kept at or above ``rho_floor`` (1 - e_d), the density at which (5) gives P = 0
+    (``rho_floor`` = 0 for no floor).
     """
     vmax2 = 0.0
     dmax2 = 0.0
@@ -52,7 +53,7 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, rho, rhop, drho, continuity, rho_
             else:
                 rn = rhop[i] + 2.0 * dt * drho[i]
             rhop[i] = rho[i]
-            rho[i] = max(rn, rho_floor)
+            rho[i] = max(rn, rho_floor * (1.0 - ed[i]))
         if kind[i] != 0:
             continue
         for c in range(2):
@@ -132,6 +133,7 @@ class Simulation:
         self.halo_width = 3.0 * h + self.skin
         self.nlist = NeighbourList(h + self.skin)
         self.alpha, self.kc = dp_constants(cfg.material.phi_deg, cfg.material.cohesion)
+        self.alpha_psi = dp_constants(cfg.material.psi_deg, 0.0)[0]
         self.b = cfg.rho0 * cfg.sph.cs ** 2
         self.code = DEVIATOR_CODES[cfg.material.deviator]
         self.n_i1 = 3.0 if cfg.material.yield_invariant == "plane_strain" else 2.0
@@ -196,7 +198,7 @@ class Simulation:
         the current state without advancing it, for output and diagnostics at the start."""
         p = self.parts
         self._pair_pass()
-        ops.pressures(p.n, p.rho, self.cfg.rho0, self.b, p.p)
+        ops.pressures(p.n, p.rho, self.cfg.rho0, self.b, p.ed, p.p)
 
     def _pair_pass(self) -> None:
         """Kernel values of every list entry and the density (or its rate), one sweep."""
@@ -217,7 +219,8 @@ class Simulation:
         mat = cfg.material
         ops.stress(n, p.x, p.v, p.m, p.rho, p.kind, p.minv, off, nbr, w, fw, cfg.rho0, self.b,
                    mat.c0, mat.eta, self.code, self.lam_max, self.alpha, self.kc, self.n_i1,
-                   self.mirror, self.shear_modulus, self.dt, p.vol, p.p, p.s)
+                   self.mirror, self.shear_modulus, self.alpha_psi, self.dt, p.vol, p.p, p.s,
+                   p.ed)
         tm.lap("stress")
         ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
                          off, nbr, fw, h, self.corr_force, cfg.sph.alpha_visc, cfg.sph.cs,
@@ -232,7 +235,7 @@ class Simulation:
         dt = self.dt
         first = self.step_count % self.cfg.sph.verlet_reset == 0
         vloc, dloc = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, p.xref, p.rho, p.rhop,
-                            p.drho, self.continuity, self.rho_floor, dt, first)
+                            p.drho, p.ed, self.continuity, self.rho_floor, dt, first)
         tm.lap("integrate")
         self.vmax, self.dmax = self.dist.max2(vloc, dloc)
         tm.lap("halo")

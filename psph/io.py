@@ -33,13 +33,15 @@ SNAPSHOT_FIELDS = {
     "m": ("float64", 0, "kg/m", "mass per unit thickness", "m"),
     "vp": ("float64", 2, "m/s", "Verlet's older velocity level v^{n-1} (restart)", "vp"),
     "rhop": ("float64", 0, "kg/m^3", "Verlet's older density level (restart)", "rhop"),
+    "ed": ("float64", 0, "-", "plastic volumetric strain of dilatancy (drucker_prager, psi > 0)",
+           "ed"),
 }
 
 #: Scalar components exposed to ParaView by the XDMF file: name -> (dataset, column or None)
 XDMF_SCALARS = {
     "id": ("id", None), "kind": ("kind", None), "rank": ("rank", None),
     "rho": ("rho", None), "p": ("p", None),
-    "vx": ("v", 0), "vy": ("v", 1), "sxx": ("s", 0), "syy": ("s", 1), "sxy": ("s", 2),
+    "ed": ("ed", None), "vx": ("v", 0), "vy": ("v", 1), "sxx": ("s", 0), "syy": ("s", 1), "sxy": ("s", 2),
 }
 _NUMBER = {"int64": ("Int", 8), "int32": ("Int", 4), "int8": ("Char", 1), "float64": ("Float", 8)}
 

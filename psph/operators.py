@@ -22,7 +22,7 @@ import math
 import numba as nb
 
 from .kernels import dw, w_f
-from .stress import elastic_deviator, hypoplastic_deviator, pressure, relax
+from .stress import elastic_deviator, hypoplastic_deviator, plastic_return, pressure, relax
 
 
 @nb.njit(cache=True)
@@ -71,10 +71,10 @@ def pair_pass(n, x, v, m, kind, offsets, nbr, h, cf, cg, gk, continuity, mirror,
 
 
 @nb.njit(cache=True)
-def pressures(n, rho, rho0, b, p):
+def pressures(n, rho, rho0, b, ed, p):
     """P_i from (5) for every particle."""
     for i in range(n):
-        p[i] = pressure(rho[i], rho0, b)
+        p[i] = pressure(rho[i], rho0, b, ed[i])
 
 
 @nb.njit(cache=True)
@@ -150,10 +150,11 @@ def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
 
 @nb.njit(cache=True)
 def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, code,
-           lam_max, alpha, kc, n_i1, mirror, shear_modulus, dt, vol, p, s):
+           lam_max, alpha, kc, n_i1, mirror, shear_modulus, alpha_psi, dt, vol, p, s, ed):
     """S = m/rho and pressure (5) for every particle; for granular ones the deviator —
     hypoplastic (4)/(17) when ``shear_modulus`` is 0, else the elastic trial of the
-    Drucker-Prager model over ``dt`` — then relaxation (7).
+    Drucker-Prager model over ``dt`` — then relaxation (7), or for Drucker-Prager the
+    return of :func:`psph.stress.plastic_return`, whose dilatancy raises ``ed`` and P.
 
     ``s`` holds the previous step's deviator on entry and the new one on return.  Boundary
     particles carry their own pressure and, with ``mirror``, the Shepard average of the
@@ -162,7 +163,7 @@ def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, c
     """
     for i in range(n):
         vol[i] = m[i] / rho[i]
-        p[i] = pressure(rho[i], rho0, b)
+        p[i] = pressure(rho[i], rho0, b, ed[i])
     for i in range(n):
         if kind[i] != 0:
             continue
@@ -170,11 +171,16 @@ def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, c
         if shear_modulus > 0.0:
             sxx, syy, sxy = elastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx, lyy,
                                              shear_modulus, dt)
+            sxx, syy, sxy, dil = plastic_return(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1,
+                                                alpha_psi, shear_modulus, b)
+            if dil > 0.0:
+                ed[i] += dil
+                p[i] += b * dil
         else:
             exy = 0.5 * (lxy + lyx)
             sxx, syy, sxy = hypoplastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lyy, exy,
                                                  p[i], c0, eta, code, lam_max)
-        sxx, syy, sxy = relax(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1)
+            sxx, syy, sxy = relax(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1)
         s[i, 0] = sxx
         s[i, 1] = syy
         s[i, 2] = sxy

@@ -4,7 +4,8 @@ State fields (migrate with a particle): ``id`` (global, int64), ``kind`` (0 gran
 1 boundary), ``m`` (mass per unit thickness, kg/m), ``x``, ``v``, ``vp`` (Verlet's older
 velocity level), ``s`` (deviator xx, yy, xy), ``xref`` (position at the last list build),
 ``rho`` and ``rhop`` (density and its older Verlet level; state only with the continuity
-equation, recomputed each step with summation density).
+equation, recomputed each step with summation density), ``ed`` (plastic volumetric strain of
+the Drucker-Prager model's dilatancy, 0 without it).
 Work fields (recomputed every step): ``p``, ``minv``, ``acc``, ``drho``, ``vol`` (m/rho),
 ``nnb``.
 Indices ``[0, n_owned)`` are owned by this rank, ``[n_owned, n)`` are ghost copies.
@@ -14,10 +15,10 @@ from __future__ import annotations
 import numpy as np
 
 #: Float state columns packed for migration, in this order:
-#: x(2) v(2) vp(2) s(3) xref(2) m(1) rho(1) rhop(1).
-STATE_WIDTH = 14
-#: Float columns a ghost needs each step: x(2) v(2) s(3) rho(1).
-GHOST_WIDTH = 8
+#: x(2) v(2) vp(2) s(3) xref(2) m(1) rho(1) rhop(1) ed(1).
+STATE_WIDTH = 15
+#: Float columns a ghost needs each step: x(2) v(2) s(3) rho(1) ed(1).
+GHOST_WIDTH = 9
 
 
 class Particles:
@@ -49,13 +50,14 @@ class Particles:
         self.minv[:, 0:2] = 1.0  # identity until the correction pass (if any) fills it
         self.rho = np.zeros(cap)
         self.rhop = np.zeros(cap)
+        self.ed = np.zeros(cap)
         self.drho = np.zeros(cap)
         self.vol = np.zeros(cap)
         self.p = np.zeros(cap)
         self.nnb = np.zeros(cap, np.int64)
         if "id" in old:
             k = old["n"]
-            for name in ("id", "kind", "m", "s", "minv", "rho", "rhop", "drho", "p",
+            for name in ("id", "kind", "m", "s", "minv", "rho", "rhop", "ed", "drho", "p",
                          "nnb") + self._float2:
                 getattr(self, name)[:k] = old[name][:k]
 
@@ -84,6 +86,7 @@ class Particles:
         out[:, 11] = self.m[idx]
         out[:, 12] = self.rho[idx]
         out[:, 13] = self.rhop[idx]
+        out[:, 14] = self.ed[idx]
         return out
 
     def owned(self, name: str) -> np.ndarray:
@@ -103,3 +106,4 @@ def unpack_state(state: np.ndarray, parts: Particles, start: int) -> None:
     parts.m[sl] = state[:, 11]
     parts.rho[sl] = state[:, 12]
     parts.rhop[sl] = state[:, 13]
+    parts.ed[sl] = state[:, 14]

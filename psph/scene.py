@@ -72,19 +72,40 @@ def lattice_kernel_sum(h: float, d: float, cf: float, lattice: str) -> float:
     return float(sum(w_f(float(ri), h, cf) for ri in r))
 
 
-def initial_density(cfg: Config, pos: np.ndarray) -> np.ndarray:
-    """Initial density giving the column's hydrostatic (geostatic) pressure through (5).
+def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
+    """Vertical geostatic stress q = -sigma_yy = rho0 g (H0 - y), Pa.
 
-    P0 = rho0 g (H0 - y) inside the column's footprint (walls included), 0 elsewhere, and
-    rho = rho0 (1 + P0/B).  Used by the continuity equation; summation density ignores it.
+    Inside the column's footprint (walls included), 0 elsewhere and above the column.
     """
     sc = cfg.scene
-    b = cfg.rho0 * cfg.sph.cs ** 2
     d = cfg.sph.d
     inside = (pos[:, 0] > -sc.wall_layers * d - 1e-12) & \
              (pos[:, 0] < sc.length + sc.wall_layers * d + 1e-12)
-    p0 = np.where(inside, cfg.rho0 * sc.g * np.clip(sc.height - pos[:, 1], 0.0, None), 0.0)
+    return np.where(inside, cfg.rho0 * sc.g * np.clip(sc.height - pos[:, 1], 0.0, None), 0.0)
+
+
+def initial_density(cfg: Config, pos: np.ndarray) -> np.ndarray:
+    """Initial density giving the column's geostatic pressure through (5).
+
+    sigma_yy = -q, sigma_xx = -k0 q (q of :func:`overburden`), so the in-plane pressure is
+    P0 = q (1 + k0)/2 and rho = rho0 (1 + P0/B).  Used by the continuity equation;
+    summation density ignores it.
+    """
+    b = cfg.rho0 * cfg.sph.cs ** 2
+    p0 = 0.5 * (1.0 + cfg.material.k0) * overburden(cfg, pos)
     return cfg.rho0 * (1.0 + p0 / b)
+
+
+def initial_deviator(cfg: Config, pos: np.ndarray) -> np.ndarray:
+    """Initial deviator (xx, yy, xy) of the geostatic stress sigma_xx = k0 sigma_yy.
+
+    s_xx = -s_yy = q (1 - k0)/2, s_xy = 0; zero for the isotropic k0 = 1.
+    """
+    out = np.zeros((len(pos), 3))
+    half = 0.5 * (1.0 - cfg.material.k0) * overburden(cfg, pos)
+    out[:, 0] = half
+    out[:, 1] = -half
+    return out
 
 
 def build(cfg: Config) -> Scene:
@@ -134,6 +155,7 @@ def build(cfg: Config) -> Scene:
     n = pos.shape[0]
     state = np.zeros((n, STATE_WIDTH))
     state[:, 0:2] = pos
+    state[:len(col), 6:9] = initial_deviator(cfg, col)
     state[:, 9:11] = pos
     state[:, 11] = mass
     state[:, 12] = initial_density(cfg, pos)

@@ -37,10 +37,16 @@ def dp_constants(phi_deg: float, cohesion: float) -> tuple[float, float]:
 
 
 @nb.njit(cache=True, inline="always")
-def pressure(rho, rho0, b):
-    """Equation of state (5): P = B (rho/rho0 - 1) for rho > rho0, else 0."""
-    if rho > rho0:
-        return b * (rho / rho0 - 1.0)
+def pressure(rho, rho0, b, ed):
+    """Equation of state (5): P = B (rho/rho0 - 1 + e_d) where positive, else 0.
+
+    ``ed`` is the plastic volumetric strain of dilatancy (Drucker-Prager with psi > 0,
+    docs/model.md D16): the elastic compression is the total one, rho/rho0 - 1, plus the
+    plastic expansion.  It is 0 for every other model, where this is (5) as printed.
+    """
+    e = rho / rho0 - 1.0 + ed
+    if e > 0.0:
+        return b * e
     return 0.0
 
 
@@ -99,7 +105,7 @@ def elastic_deviator(sxx, syy, sxy, lxx, lxy, lyx, lyy, g, dt):
 
     ds/dt = 2G e + W s - s W (Jaumann rate), e the in-plane deviatoric strain rate,
     W = (L - L^T)/2 the spin, L^{ab} = du^a/dx^b; forward Euler over dt.  The return to the
-    yield surface is :func:`relax` (radial, P unchanged: plastic flow with psi = 0).
+    yield surface is :func:`plastic_return`.
     """
     i1 = lxx + lyy
     exx = lxx - 0.5 * i1
@@ -128,3 +134,31 @@ def relax(sxx, syy, sxy, p, alpha, kc, eta, n_i1):
         r = lim / math.sqrt(j2 + eta)
         return sxx * r, syy * r, sxy * r
     return sxx, syy, sxy
+
+
+@nb.njit(cache=True, inline="always")
+def plastic_return(sxx, syy, sxy, p, alpha, kc, eta, n_i1, alpha_psi, g, b):
+    """Return of a Drucker-Prager trial stress to the yield surface, with dilatancy.
+
+    Yield f = sqrt(J2) - (n alpha_phi P + k_c), plastic potential
+    g = sqrt(J2) - n alpha_psi P (non-associated for psi < phi; Bui et al. 2008).  One
+    backward-Euler step: s = s_trial (1 - G dlam / sqrt(J2_trial)), P = P_trial + B n alpha_psi
+    dlam, with dlam = f_trial / (G + n^2 alpha_phi alpha_psi B) so that f = 0 afterwards
+    (docs/model.md, D16).  With psi = 0 this is the radial :func:`relax` (7), P unchanged.
+
+    Returns
+    -------
+    tuple of float
+        New (sxx, syy, sxy) and the increment d e_d = n alpha_psi dlam >= 0 of the plastic
+        volumetric strain (the pressure rises by B d e_d).
+    """
+    if alpha_psi == 0.0:
+        rxx, ryy, rxy = relax(sxx, syy, sxy, p, alpha, kc, eta, n_i1)
+        return rxx, ryy, rxy, 0.0
+    q = math.sqrt(0.5 * (sxx * sxx + syy * syy) + sxy * sxy)
+    f = q - (n_i1 * alpha * p + kc)
+    if f <= 0.0:
+        return sxx, syy, sxy, 0.0
+    dlam = f / (g + n_i1 * n_i1 * alpha * alpha_psi * b)
+    r = 1.0 - g * dlam / q
+    return sxx * r, syy * r, sxy * r, n_i1 * alpha_psi * dlam

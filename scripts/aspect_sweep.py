@@ -5,7 +5,8 @@ Usage: .venv/bin/python scripts/aspect_sweep.py [--a 0.5 1 2 4 8] [--L0 0.04] [-
                                                 [--set KEY=VALUE ...] [--outdir docs/figures]
 
 Each column is L0 long and a L0 high against a wall at x = 0, resolved by --per-side
-particles across its shorter side, Cs = max(30, 15 sqrt(g H0)) m/s, run to t_b = --tb.
+particles across its shorter side, Cs = k max(30, 15 sqrt(g H0)) m/s (k = --cs-scale, 1 by
+default), run to t_b = --tb.
 The runout L is the front of the connected material (the ``runout`` diagnostic: isolated
 grains do not count), H the top of the same material. The two regimes are fitted by power
 laws over a <= 2 and a >= 2.
@@ -28,12 +29,14 @@ def main():
     ap.add_argument("--L0", type=float, default=0.04)
     ap.add_argument("--per-side", type=int, default=16)
     ap.add_argument("--tb", type=float, default=6.0)
+    ap.add_argument("--cs-scale", type=float, default=1.0,
+                    help="multiply the sound speed (a stiffer Cs creeps less, D7)")
     args = parse_sweep_args(ap)
     jobs = []
     for a in args.a:
         H0 = a * args.L0
         d = min(args.L0, H0) / args.per_side
-        cs = max(30.0, 15.0 * math.sqrt(9.81 * H0))
+        cs = args.cs_scale * max(30.0, 15.0 * math.sqrt(9.81 * H0))
         jobs.append(dict(path=os.path.join(args.outdir, f"aspect{args.tag}-{a:g}.h5"),
                          reuse=args.reuse,
                          overrides=[f"scene.length={args.L0!r}", f"scene.height={H0!r}",

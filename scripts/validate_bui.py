@@ -127,12 +127,14 @@ def main():
     ap.add_argument("--outdir", default=os.path.join(ROOT, "docs", "figures"))
     ap.add_argument("--reuse", action="store_true", help="analyse existing run files")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--models", nargs="+", default=list(MODELS), choices=list(MODELS))
     args = ap.parse_args()
     os.makedirs(args.outdir, exist_ok=True)
     exp_s, exp_f = load_csv("bui2008_surface.csv"), load_csv("bui2008_failure.csv")
     L0, H0 = 0.2, 0.1
     results = {}
-    for model, ov in MODELS.items():
+    for model in args.models:
+        ov = MODELS[model]
         path = os.path.join(args.outdir, f"bui2008-{model}.h5")
         if not (args.reuse and os.path.exists(path)):
             cmd = [PY, "-m", "psph", os.path.join(ROOT, "run", "bui2008.toml"), "--quiet",

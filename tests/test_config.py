@@ -63,3 +63,15 @@ def test_override_beats_file_and_round_trip(tmp_path):
 def test_schema_table_lists_every_key():
     table = describe_schema()
     assert table.count("\n") + 1 == 2 + sum(len(k) for k in SCHEMA.values())
+
+
+@pytest.mark.parametrize("overrides, words", [
+    (["material.model=\"drucker_prager\"", "material.psi_deg=30"], "must not exceed"),
+    (["material.psi_deg=5"], "dilatancy needs"),
+    (["material.k0=0.5"], "anisotropic initial stress"),
+    (["material.model=\"drucker_prager\"", "material.k0=1.5"], "(0, 1]"),
+])
+def test_dilatancy_and_k0_checks(overrides, words):
+    with pytest.raises(ConfigError) as exc:
+        load(None, overrides)
+    assert words in str(exc.value) and "\n" not in str(exc.value)

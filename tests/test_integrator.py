@@ -60,3 +60,20 @@ def test_paper_variants_run(small_cfg, overrides):
     for _ in range(200):
         sim.step()
     assert np.isfinite(granular(sim, "x")).all()
+
+
+def test_dilatancy_expands_the_sheared_material(small_cfg):
+    # Drucker-Prager collapse with and without dilatancy: psi > 0 leaves a plastic expansion
+    # e_d >= 0 where the material yielded, and the granular volume sum m/rho is larger
+    dp = ("material.model=\"drucker_prager\"", "material.phi_deg=19.8")
+    vol, ed = {}, {}
+    for psi in (0.0, 15.0):
+        sim = make_sim(small_cfg(*dp, f"material.psi_deg={psi}"))
+        for _ in range(1500):
+            sim.step()
+        vol[psi] = (granular(sim, "m") / granular(sim, "rho")).sum()
+        ed[psi] = granular(sim, "ed")
+        assert np.isfinite(granular(sim, "x")).all()
+    assert np.all(ed[0.0] == 0.0)
+    assert ed[15.0].min() >= 0.0 and ed[15.0].max() > 1e-3
+    assert vol[15.0] > vol[0.0] * 1.001

@@ -89,6 +89,22 @@ def test_restart_on_two_ranks_into_a_new_file_is_bitwise(serial_run, tmp_path):
                 assert np.array_equal(sa[na][k], sb[nb][k]), f"{na}/{k}"
 
 
+def test_restart_keeps_the_drucker_prager_state(tmp_path):
+    # deviator and dilatancy strain e_d are state: a restart must continue them exactly
+    dp = ["--set", "material.model=\"drucker_prager\"", "--set", "material.phi_deg=19.8",
+          "--set", "material.psi_deg=10.0"]
+    ref = tmp_path / "dp.h5"
+    r = psph(*SCENE, *dp, "--output", str(ref))
+    assert r.returncode == 0, r.stderr
+    copy = tmp_path / "dp-restarted.h5"
+    shutil.copy(ref, copy)
+    r = psph("--quiet", "--restart", str(copy), "--snapshot", "1")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(ref, copy)
+    sa, _ = snapshots(ref)
+    assert sa[sorted(sa)[-1]]["ed"].max() > 0.0
+
+
 def test_restart_refuses_physics_changes(serial_run):
     r = psph("--restart", str(serial_run), "--set", "sph.cs=40")
     assert r.returncode == 2 and "only time, output, parallel" in r.stderr
@@ -105,7 +121,7 @@ def test_xdmf_points_at_datasets_of_matching_shape(serial_run):
             assert grid.find("Topology").get("TopologyType") == "Polyvertex"
             float(grid.find("Time").get("Value"))
             items = grid.findall(".//DataItem[@Format='HDF']")
-            assert len(items) == 11
+            assert len(items) == 12
             for item in items:
                 fname, dset = item.text.strip().split(":")
                 assert fname == os.path.basename(serial_run)

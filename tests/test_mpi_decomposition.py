@@ -58,6 +58,29 @@ def test_decomposition_independence_bitwise(runs):
 
 
 @pytest.mark.mpi(min_size=2)
+def test_drucker_prager_with_dilatancy_is_decomposition_independent():
+    # the elastic deviator and the dilatancy strain e_d are state that crosses the seams
+    from mpi4py import MPI
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "parallel.rebalance_threshold=1.002",
+                      "material.model=\"drucker_prager\"", "material.phi_deg=19.8",
+                      "material.psi_deg=10.0", "material.k0=0.7"])
+    dist = Distributor(MPI.COMM_WORLD)
+    par = Simulation(cfg, dist, *initial_share(cfg, dist))
+    sc = scene.build(cfg)
+    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.state)
+    for _ in range(STEPS // 2):
+        par.step()
+        ser.step()
+    fields = FIELDS + ("ed",)
+    got = dist.gather_owned(par.parts, ("id",) + fields)
+    ref = serial_dist().gather_owned(ser.parts, ("id",) + fields)
+    a, b = np.argsort(got["id"]), np.argsort(ref["id"])
+    for f in fields:
+        assert np.array_equal(got[f][a], ref[f][b]), f"{f} differs"
+    assert ref["ed"].max() > 0.0 and dist.comm.allreduce(par.n_rebuilds) > dist.size
+
+
+@pytest.mark.mpi(min_size=2)
 def test_seams_conserve_mass_count_and_ids(runs):
     cfg, dist, par, ser, sc = runs
     a = by_id(dist, par.parts)

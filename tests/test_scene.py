@@ -32,3 +32,18 @@ def test_geostatic_density(small_cfg):
                                rtol=1e-9)
     far = x[:, 0] > 2 * cfg.scene.length
     assert np.all(p[far] == 0)
+
+
+def test_k0_initial_stress(small_cfg):
+    # sigma_yy = -q, sigma_xx = -k0 q: P = q (1 + k0)/2 from the density, s_xx = -s_yy = q (1 - k0)/2
+    k0 = 0.6
+    cfg = small_cfg("material.model=\"drucker_prager\"", f"material.k0={k0}")
+    sc = scene.build(cfg)
+    g = sc.kind == scene.GRANULAR
+    x, rho, s = sc.state[g, 0:2], sc.state[g, 12], sc.state[g, 6:9]
+    q = cfg.rho0 * cfg.scene.g * (cfg.scene.height - x[:, 1])
+    p = cfg.rho0 * cfg.sph.cs ** 2 * (rho / cfg.rho0 - 1)
+    np.testing.assert_allclose(p, 0.5 * (1 + k0) * q, rtol=1e-9)
+    np.testing.assert_allclose(-p + s[:, 0], -k0 * q, rtol=1e-9, atol=1e-9)   # sigma_xx
+    np.testing.assert_allclose(-p + s[:, 1], -q, rtol=1e-9, atol=1e-9)        # sigma_yy
+    assert np.all(s[:, 2] == 0.0)

@@ -4,15 +4,23 @@ import math
 import numpy as np
 import pytest
 
-from psph.stress import DEVIATOR_CODES, dp_constants, hypoplastic_deviator, pressure, relax
+from psph.stress import (DEVIATOR_CODES, dp_constants, hypoplastic_deviator, plastic_return,
+                         pressure, relax)
 
 RHO0, B = 1722.5, 1722.5 * 20.0 ** 2
 
 
 def test_eos_both_branches():
-    assert pressure(RHO0 * 1.01, RHO0, B) == pytest.approx(B * 0.01)
-    assert pressure(RHO0, RHO0, B) == 0.0
-    assert pressure(RHO0 * 0.9, RHO0, B) == 0.0
+    assert pressure(RHO0 * 1.01, RHO0, B, 0.0) == pytest.approx(B * 0.01)
+    assert pressure(RHO0, RHO0, B, 0.0) == 0.0
+    assert pressure(RHO0 * 0.9, RHO0, B, 0.0) == 0.0
+
+
+def test_eos_plastic_dilation_raises_pressure():
+    # a plastically dilated particle (e_d > 0) is elastically compressed at rho0 already
+    assert pressure(RHO0, RHO0, B, 0.02) == pytest.approx(B * 0.02)
+    assert pressure(RHO0 * 0.99, RHO0, B, 0.02) == pytest.approx(B * 0.01)
+    assert pressure(RHO0 * 0.97, RHO0, B, 0.02) == 0.0
 
 
 def test_dp_constants_values():
@@ -105,3 +113,37 @@ def test_jaumann_rate_rotates_with_the_material():
                                    a * math.sin(2 * theta)], rtol=1e-3, atol=1e-3 * a)
     # J2 is (to first order in dt) unchanged by a rotation
     assert 0.5 * (s[0] ** 2 + s[1] ** 2) + s[2] ** 2 == pytest.approx(a * a, rel=1e-3)
+
+
+@pytest.mark.parametrize("psi", [5.0, 19.8])
+def test_plastic_return_with_dilatancy_lands_on_the_surface(psi):
+    alpha, kc = dp_constants(19.8, 0.0)
+    apsi = dp_constants(psi, 0.0)[0]
+    g, n = 3.2e5, 3.0
+    trial = (-600.0, 600.0, 1200.0)
+    q_tr = math.sqrt(0.5 * (trial[0] ** 2 + trial[1] ** 2) + trial[2] ** 2)
+    sxx, syy, sxy, ded = plastic_return(*trial, P, alpha, kc, 1e-4, n, apsi, g, B)
+    assert ded > 0.0                                    # dilatancy expands: e_d grows
+    p_new = P + B * ded                                 # and so the pressure rises
+    q = math.sqrt(0.5 * (sxx ** 2 + syy ** 2) + sxy ** 2)
+    assert q == pytest.approx(n * alpha * p_new + kc, rel=1e-12)     # on the yield surface
+    np.testing.assert_allclose(np.array((sxx, syy, sxy)) / sxy, [-0.5, 0.5, 1.0])
+    dlam = (q_tr - q) / g                               # deviatoric plastic multiplier
+    assert ded == pytest.approx(n * apsi * dlam, rel=1e-10)         # flow rule of g
+    inside = (10.0, -10.0, 5.0)
+    assert plastic_return(*inside, P, alpha, kc, 1e-4, n, apsi, g, B) == (*inside, 0.0)
+
+
+def test_plastic_return_without_dilatancy_is_the_radial_relaxation():
+    alpha, kc = dp_constants(19.8, 0.0)
+    trial = (-600.0, 600.0, 1200.0)
+    out = plastic_return(*trial, P, alpha, kc, 1e-4, 3.0, 0.0, 3.2e5, B)
+    assert out == (*relax(*trial, P, alpha, kc, 1e-4, 3.0), 0.0)
+
+
+def test_dilatancy_rate_matches_mohr_coulomb():
+    # plane strain: volumetric over maximum engineering shear plastic rate = 3 alpha_psi,
+    # which (8) makes close to sin(psi), the Mohr-Coulomb dilation ratio
+    for psi in (5.0, 10.0, 20.0):
+        a = dp_constants(psi, 0.0)[0]
+        assert 3.0 * a == pytest.approx(math.sin(math.radians(psi)), rel=0.03)
