@@ -78,9 +78,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                      "stress model: the paper's stationary hypoplastic deviator (4)/(17), or "
                      "the elastic-perfectly-plastic Drucker-Prager model of Bui et al. (2008)",
                      None, ("hypoplastic", "drucker_prager")),
-        "youngs_modulus": Key(0.84e6, float, "Pa", "Young's modulus E (drucker_prager)",
-                              _positive),
-        "poisson": Key(0.3, float, "-", "Poisson's ratio (drucker_prager)",
+        "youngs_modulus": Key(0.84e6, float, "Pa",
+                              "Young's modulus E (drucker_prager, and the hypoplastic "
+                              "deviator 'maxwell')", _positive),
+        "poisson": Key(0.3, float, "-", "Poisson's ratio (as youngs_modulus)",
                        lambda v: None if 0 <= v < 0.5 else "must lie in [0, 0.5)"),
         "psi_deg": Key(0.0, float, "deg",
                        "dilatancy angle psi of the plastic potential (drucker_prager; 0 is "
@@ -98,8 +99,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "c0": Key(0.1, float, "-", "hypoplastic constant c0 of (4)", _positive),
         "deviator": Key("implicit", str, "-",
                         "deviator (4): 'implicit' (s = lambda e solving (4), s:e >= 0), "
-                        "'explicit' ((17) with s:e >= 0) or 'paper' ((17) as printed, "
-                        "s = -lambda e)", None, ("implicit", "explicit", "paper")),
+                        "'explicit' ((17) with s:e >= 0), 'paper' ((17) as printed, "
+                        "s = -lambda e), or 'maxwell' (the implicit (4) as the steady state "
+                        "of ds/dt = 2G e - 2G s/lambda, Jaumann rate: holds static shear, "
+                        "no visc_cap; G from youngs_modulus and poisson)", None,
+                        ("implicit", "explicit", "paper", "maxwell")),
         "eta": Key(1e-4, float, "Pa/s", "regulariser eta of (4) and (7)", _positive),
         "yield_invariant": Key("plane_strain", str, "-",
                                "I_sigma1 of (6)-(7): trace of the plane-strain stress (-3P, "
@@ -349,10 +353,11 @@ def _check_consistency(cfg: Config, source: str) -> None:
     if mat.psi_deg != 0.0 and mat.model != "drucker_prager":
         raise ConfigError(f"{source}: material.psi_deg = {mat.psi_deg!r}: dilatancy needs "
                           f"material.model = \"drucker_prager\"")
-    if mat.k0 != 1.0 and mat.model != "drucker_prager":
+    holds_shear = mat.model == "drucker_prager" or mat.deviator == "maxwell"
+    if mat.k0 != 1.0 and not holds_shear:
         raise ConfigError(f"{source}: material.k0 = {mat.k0!r}: an anisotropic initial stress "
-                          f"needs material.model = \"drucker_prager\" (the hypoplastic "
-                          f"deviator holds no static shear)")
+                          f"needs material.model = \"drucker_prager\" or material.deviator = "
+                          f"\"maxwell\" (the stationary deviator holds no static shear)")
     n = (cfg.floor_length / d) * (sc.height / d)
     if n > 5e7:
         raise ConfigError(f"{source}: sph.d = {d!r}: about {n:.2g} particles, too many")

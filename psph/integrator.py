@@ -135,11 +135,14 @@ class Simulation:
         self.alpha, self.kc = dp_constants(cfg.material.phi_deg, cfg.material.cohesion)
         self.alpha_psi = dp_constants(cfg.material.psi_deg, 0.0)[0]
         self.b = cfg.rho0 * cfg.sph.cs ** 2
-        self.code = DEVIATOR_CODES[cfg.material.deviator]
+        # the deviator choice belongs to the hypoplastic model
+        self.code = (DEVIATOR_CODES[cfg.material.deviator]
+                     if cfg.material.model == "hypoplastic" else 0)
         self.n_i1 = 3.0 if cfg.material.yield_invariant == "plane_strain" else 2.0
         mat = cfg.material
+        elastic = mat.model == "drucker_prager" or mat.deviator == "maxwell"
         self.shear_modulus = (mat.youngs_modulus / (2.0 * (1.0 + mat.poisson))
-                              if mat.model == "drucker_prager" else 0.0)
+                              if elastic else 0.0)
         # fastest wave: sound (Cs) and, with elasticity, shear adds 4G/3 to the modulus
         self.c_wave = (cfg.sph.cs ** 2 + 4.0 * self.shear_modulus / (3.0 * cfg.rho0)) ** 0.5
         self.mirror = cfg.scene.wall_stress == "mirror"

@@ -22,7 +22,8 @@ import math
 import numba as nb
 
 from .kernels import dw, w_f
-from .stress import elastic_deviator, hypoplastic_deviator, plastic_return, pressure, relax
+from .stress import (elastic_deviator, hypoplastic_deviator, maxwell_deviator, plastic_return,
+                     pressure, relax)
 
 
 @nb.njit(cache=True)
@@ -152,9 +153,10 @@ def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
 def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, code,
            lam_max, alpha, kc, n_i1, mirror, shear_modulus, alpha_psi, dt, vol, p, s, ed):
     """S = m/rho and pressure (5) for every particle; for granular ones the deviator —
-    hypoplastic (4)/(17) when ``shear_modulus`` is 0, else the elastic trial of the
-    Drucker-Prager model over ``dt`` — then relaxation (7), or for Drucker-Prager the
-    return of :func:`psph.stress.plastic_return`, whose dilatancy raises ``ed`` and P.
+    hypoplastic (4)/(17) when ``shear_modulus`` is 0, its Maxwell form when ``code`` is 3,
+    else the elastic trial of the Drucker-Prager model over ``dt`` — then relaxation (7), or
+    for Drucker-Prager the return of :func:`psph.stress.plastic_return`, whose dilatancy
+    raises ``ed`` and P.
 
     ``s`` holds the previous step's deviator on entry and the new one on return.  Boundary
     particles carry their own pressure and, with ``mirror``, the Shepard average of the
@@ -168,7 +170,11 @@ def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, c
         if kind[i] != 0:
             continue
         lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
-        if shear_modulus > 0.0:
+        if code == 3:
+            sxx, syy, sxy = maxwell_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx, lyy,
+                                             p[i], c0, eta, shear_modulus, dt)
+            sxx, syy, sxy = relax(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1)
+        elif shear_modulus > 0.0:
             sxx, syy, sxy = elastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx, lyy,
                                              shear_modulus, dt)
             sxx, syy, sxy, dil = plastic_return(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1,

@@ -12,7 +12,7 @@ import math
 import numba as nb
 
 #: Deviator choices (material.deviator), as integer codes for the kernels.
-DEVIATOR_CODES = {"implicit": 0, "explicit": 1, "paper": 2}
+DEVIATOR_CODES = {"implicit": 0, "explicit": 1, "paper": 2, "maxwell": 3}
 
 
 def dp_constants(phi_deg: float, cohesion: float) -> tuple[float, float]:
@@ -51,6 +51,37 @@ def pressure(rho, rho0, b, ed):
 
 
 @nb.njit(cache=True, inline="always")
+def stationary_lambda(dxx, dyy, exy, i1, p, c0, eta):
+    """lambda > 0 of the implicit root of (4): lambda (lambda e:e + P|I1| + eta) = 4 c0 P^2.
+
+    ``dxx, dyy, exy`` is the deviatoric strain rate e, ``i1`` the trace of the strain rate.
+    """
+    num = c0 * 4.0 * p * p
+    ee = dxx * dxx + dyy * dyy + 2.0 * exy * exy
+    b = p * abs(i1) + eta
+    # positive root of ee lam^2 + b lam - num = 0, in the form free of cancellation
+    return 2.0 * num / (b + math.sqrt(b * b + 4.0 * ee * num))
+
+
+@nb.njit(cache=True, inline="always")
+def maxwell_deviator(sxx, syy, sxy, lxx, lxy, lyx, lyy, p, c0, eta, g, dt):
+    """Hypoplastic deviator (4) as the steady state of a Maxwell relaxation (D18).
+
+    ds/dt = 2G e + W s - s W - (2G/lambda) s, lambda of :func:`stationary_lambda`: in steady
+    flow s = lambda e, which is (4); at rest lambda is large and the deviator is held as an
+    elastic stress.  The rotation and 2G e are integrated as in :func:`elastic_deviator`,
+    the relaxation implicitly (stable for any dt): s = s* lambda / (lambda + 2G dt).
+    """
+    tx, ty, txy = elastic_deviator(sxx, syy, sxy, lxx, lxy, lyx, lyy, g, dt)
+    i1 = lxx + lyy
+    lam = stationary_lambda(lxx - 0.5 * i1, lyy - 0.5 * i1, 0.5 * (lxy + lyx), i1, p, c0, eta)
+    if lam <= 0.0:
+        return 0.0, 0.0, 0.0
+    f = lam / (lam + 2.0 * g * dt)
+    return tx * f, ty * f, txy * f
+
+
+@nb.njit(cache=True, inline="always")
 def hypoplastic_deviator(sxx, syy, sxy, exx, eyy, exy, p, c0, eta, code, lam_max):
     """Stationary hypoplastic deviator (4), explicit in s as in (17).
 
@@ -85,10 +116,7 @@ def hypoplastic_deviator(sxx, syy, sxy, exx, eyy, exy, p, c0, eta, code, lam_max
     se = sxx * dxx + syy * dyy + 2.0 * sxy * exy
     num = c0 * 4.0 * p * p
     if code == 0:
-        ee = dxx * dxx + dyy * dyy + 2.0 * exy * exy
-        b = p * abs(i1) + eta
-        # positive root of ee lam^2 + b lam - num = 0, in the form free of cancellation
-        lam = 2.0 * num / (b + math.sqrt(b * b + 4.0 * ee * num))
+        lam = stationary_lambda(dxx, dyy, exy, i1, p, c0, eta)
     elif code == 1:
         lam = num / (abs(se - p * i1) + eta)
     else:

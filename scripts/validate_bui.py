@@ -33,6 +33,7 @@ PY = os.path.join(ROOT, ".venv", "bin", "python")
 MODELS = {
     "drucker_prager": [],
     "hypoplastic": ["material.model=\"hypoplastic\""],
+    "hypoplastic_maxwell": ["material.model=\"hypoplastic\"", "material.deviator=\"maxwell\""],
 }
 
 
@@ -128,6 +129,7 @@ def main():
     ap.add_argument("--reuse", action="store_true", help="analyse existing run files")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--models", nargs="+", default=list(MODELS), choices=list(MODELS))
+    ap.add_argument("--tag", default="", help="suffix of the table and figure names")
     args = ap.parse_args()
     os.makedirs(args.outdir, exist_ok=True)
     exp_s, exp_f = load_csv("bui2008_surface.csv"), load_csv("bui2008_failure.csv")
@@ -135,7 +137,7 @@ def main():
     results = {}
     for model in args.models:
         ov = MODELS[model]
-        path = os.path.join(args.outdir, f"bui2008-{model}.h5")
+        path = os.path.join(args.outdir, f"bui2008{args.tag}-{model}.h5")
         if not (args.reuse and os.path.exists(path)):
             cmd = [PY, "-m", "psph", os.path.join(ROOT, "run", "bui2008.toml"), "--quiet",
                    "--overwrite", "--output", path, "--set", f"sph.d={args.d!r}"]
@@ -157,7 +159,7 @@ def main():
                     f"{r['tb']:.2f} |")
     table = "\n".join(rows)
     print(table)
-    with open(os.path.join(args.outdir, "bui2008.md"), "w") as fh:
+    with open(os.path.join(args.outdir, f"bui2008{args.tag}.md"), "w") as fh:
         fh.write(f"Bui et al. (2008) rod collapse, d = {args.d:g} m "
                  f"(`scripts/validate_bui.py --d {args.d:g}`):\n\n{table}\n")
     import matplotlib
@@ -166,13 +168,13 @@ def main():
     fig, ax = plt.subplots(figsize=(9, 3.6))
     ax.plot(exp_s[:, 0], exp_s[:, 1], "ko", ms=4, label="experiment: surface")
     ax.plot(exp_f[:, 0], exp_f[:, 1], "ks", ms=4, mfc="none", label="experiment: failure line")
-    for (model, r), c in zip(results.items(), ("C0", "C3")):
+    for (model, r), c in zip(results.items(), ("C0", "C3", "C2")):
         ax.plot(*r["surface"], c, label=f"{model}: surface (RMS {r['rms_mm']:.1f} mm)")
         ax.plot(*r["failure"], c + ":", label=f"{model}: failure line")
     ax.set(xlabel="x (m)", ylabel="y (m)", xlim=(0, 0.5), ylim=(0, 0.11))
     ax.set_aspect("equal")
     ax.legend(fontsize=7, loc="upper right")
-    fig.savefig(os.path.join(args.outdir, "bui2008.png"), dpi=130, bbox_inches="tight")
+    fig.savefig(os.path.join(args.outdir, f"bui2008{args.tag}.png"), dpi=130, bbox_inches="tight")
     return 0
 
 

@@ -18,18 +18,25 @@ def granular(sim, name):
     return getattr(p, name)[: p.n_owned][p.kind[: p.n_owned] == 0]
 
 
-def test_column_held_by_walls_stays_at_rest(small_cfg):
-    cfg = small_cfg("scene.walls=[\"left\", \"right\", \"floor\"]")
+@pytest.mark.parametrize("deviator, quiet", [("implicit", 0.1), ("maxwell", 0.005)])
+def test_column_held_by_walls_stays_at_rest(small_cfg, deviator, quiet):
+    # after the start-up transient the Maxwell form, which holds a static deviator (D18),
+    # is far quieter than the stationary (4) with its viscosity ceiling (D7)
+    cfg = small_cfg("scene.walls=[\"left\", \"right\", \"floor\"]",
+                    f"material.deviator=\"{deviator}\"")
     sim = make_sim(cfg)
     y0 = granular(sim, "x")[:, 1].copy()
-    vmax = 0.0
-    for _ in range(4000):
+    vmax = vlate = 0.0
+    for k in range(4000):
         sim.step()
         vmax = max(vmax, sim.vmax)
+        if k >= 3000:
+            vlate = max(vlate, sim.vmax)
     ref = np.sqrt(cfg.scene.g * cfg.scene.height)
     x = granular(sim, "x")
     assert sim.tb > 1.0
     assert vmax < 0.1 * ref, f"max speed {vmax:.3g} m/s"
+    assert vlate < quiet * ref, f"max speed over the last 1000 steps {vlate:.3g} m/s"
     assert x[:, 1].min() > 0.0                                       # nobody through the floor
     assert abs(x[:, 1].max() - y0.max()) < 0.02 * cfg.scene.height   # the top stays put
     assert np.isfinite(x).all()
