@@ -34,6 +34,7 @@ field registries by `python -m psph.docs`.
 | `n_ranks` | number of MPI ranks of the run |
 | `my0` | Σ m y(0) over granular particles (kg), the normaliser of `Ep` and `Ek` |
 | `wall_s`, `steps` | wall-clock seconds and steps of the run that wrote the file last (written at its end) |
+| `wall_hits` | grains that run put back inside a wall face (docs/model.md, D19; written at its end) |
 
 ## `/snapshots/NNNNNN`
 

@@ -156,6 +156,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
                 f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
     if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
         diag.record()
+    wall_hits = dist.allsum_int(sim.wall_hits)
     if out:
         out.append_diagnostics(diag.unflushed())
         last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
@@ -164,6 +165,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         # cost of this (part of the) run, for speed-against-error studies
         out.f.attrs["wall_s"] = dist.bcast(time.perf_counter() - t_start)
         out.f.attrs["steps"] = sim.step_count - steps0
+        out.f.attrs["wall_hits"] = wall_hits
         out.close()
     wall = time.perf_counter() - t_start
     loop = time.perf_counter() - t_loop
@@ -176,7 +178,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "n_granular": n_gran, "particle_steps_per_s": nsteps * n_total / loop if loop else 0.0,
         "final": final, "phases": dict(zip(PHASES, phases)),
         "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
-        "ghost_share": ghosts / n_total,
+        "ghost_share": ghosts / n_total, "wall_hits": wall_hits,
     }
     if dist.rank == 0 and not quiet:
         print_summary(cfg, summary, output_path)
@@ -196,7 +198,8 @@ def print_summary(cfg: Config, s: dict, output_path) -> None:
         f"(H/H0 = {f['height'] / H0:.3f})",
         f"  Ep {f['Ep']:.4f}  Ek {f['Ek']:.3g}  max speed {f['max_speed']:.3g} m/s  "
         f"list rebuilds {s['rebuilds']}  rebalances {s['rebalances']}  imbalance {f['imbalance']:.3f}  "
-        f"ghosts {100 * s['ghost_share']:.1f} % of particles",
+        f"ghosts {100 * s['ghost_share']:.1f} % of particles  "
+        f"wall-face corrections {s['wall_hits']}",
         "  time per phase (mean over ranks):",
     ]
     tot = sum(s["phases"].values()) or 1.0

@@ -35,17 +35,24 @@ PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "inte
 
 @nb.njit(cache=True)
 def verlet(n_owned, kind, x, v, vp, acc, xref, rho, rhop, drho, ed, continuity, rho_floor, dt,
-           first_order):
-    """Advance owned particles one step; return (max |v|, max |x - xref|).
+           first_order, walls):
+    """Advance owned particles one step; return (max |v|, max |x - xref|, wall corrections).
 
     Verlet (Monaghan 2005): x^{n+1} = x^n + dt v^n + dt^2/2 a^n and
     v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step; with the
     continuity equation rho is advanced like v (boundary particles too: they do not move)
     and kept at or above ``rho_floor`` (1 - e_d), the density at which (5) gives P = 0
     (``rho_floor`` = 0 for no floor).
+
+    The wall faces are impermeable (D19): a granular particle that ends the step beyond one —
+    below the floor's face y = 0 while over the floor (``walls[0] <= x <= walls[1]``), or,
+    below the walls' top ``walls[4]``, left of x = ``walls[2]`` or right of x = ``walls[3]`` —
+    is mirrored back to the same depth inside and loses its velocity into the wall (both
+    Verlet levels).  Each such correction is counted.
     """
     vmax2 = 0.0
     dmax2 = 0.0
+    hits = 0
     for i in range(n_owned):
         if continuity:
             if first_order:
@@ -65,6 +72,22 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, rho, rhop, drho, ed, continuity, 
             vp[i, c] = v[i, c]
             v[i, c] = vn
             x[i, c] = xn
+        if x[i, 1] < 0.0 and walls[0] <= x[i, 0] <= walls[1]:
+            x[i, 1] = -x[i, 1]
+            v[i, 1] = max(v[i, 1], 0.0)
+            vp[i, 1] = max(vp[i, 1], 0.0)
+            hits += 1
+        if x[i, 1] < walls[4]:
+            if x[i, 0] < walls[2]:
+                x[i, 0] = 2.0 * walls[2] - x[i, 0]
+                v[i, 0] = max(v[i, 0], 0.0)
+                vp[i, 0] = max(vp[i, 0], 0.0)
+                hits += 1
+            elif x[i, 0] > walls[3]:
+                x[i, 0] = 2.0 * walls[3] - x[i, 0]
+                v[i, 0] = min(v[i, 0], 0.0)
+                vp[i, 0] = min(vp[i, 0], 0.0)
+                hits += 1
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
         if sp2 > vmax2:
             vmax2 = sp2
@@ -73,7 +96,26 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, rho, rhop, drho, ed, continuity, 
         d2 = ddx * ddx + ddy * ddy
         if d2 > dmax2:
             dmax2 = d2
-    return np.sqrt(vmax2), np.sqrt(dmax2)
+    return np.sqrt(vmax2), np.sqrt(dmax2), hits
+
+
+def wall_faces(cfg) -> np.ndarray:
+    """Wall faces for :func:`verlet`: floor x-range, left and right faces, the walls' top.
+
+    The floor's face y = 0 spans the boundary particles under it, from x = -layers d (0
+    without a left wall) to the floor's end; a missing side wall is at -inf / +inf.  The side
+    walls are 1.2 H0 high (:func:`psph.scene.build`).
+    """
+    sc, d = cfg.scene, cfg.sph.d
+    walls = set(sc.walls)
+    fl = cfg.floor_length
+    if "right" in walls:
+        fl = max(fl, sc.length)
+    lo = -sc.wall_layers * d if "left" in walls else 0.0
+    hi = fl + (sc.wall_layers * d if "right" in walls else 0.0)
+    top = (round(1.2 * sc.height / d) + 1) * d
+    return np.array([lo, hi, 0.0 if "left" in walls else -np.inf,
+                     sc.length if "right" in walls else np.inf, top])
 
 
 class Timers:
@@ -151,6 +193,9 @@ class Simulation:
         self.lam_max = cfg.material.visc_cap * cfg.rho0 * h * cfg.sph.cs
         self.timers = Timers()
         self.n_rebuilds = 0
+        #: wall-face corrections of owned particles on this rank (D19)
+        self.wall_hits = 0
+        self.walls = wall_faces(cfg)
         self.n_rebalances = 0
         self.vmax = 0.0
         self.dmax = 0.0
@@ -237,8 +282,10 @@ class Simulation:
         self.compute_forces()
         dt = self.dt
         first = self.step_count % self.cfg.sph.verlet_reset == 0
-        vloc, dloc = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, p.xref, p.rho, p.rhop,
-                            p.drho, p.ed, self.continuity, self.rho_floor, dt, first)
+        vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, p.xref, p.rho,
+                                  p.rhop, p.drho, p.ed, self.continuity, self.rho_floor, dt,
+                                  first, self.walls)
+        self.wall_hits += hits
         tm.lap("integrate")
         self.vmax, self.dmax = self.dist.max2(vloc, dloc)
         tm.lap("halo")

@@ -7,8 +7,10 @@ Usage: .venv/bin/python scripts/aspect_sweep.py [--a 0.5 1 2 4 8] [--L0 0.04] [-
 Each column is L0 long and a L0 high against a wall at x = 0, resolved by --per-side
 particles across its shorter side, Cs = k max(30, 15 sqrt(g H0)) m/s (k = --cs-scale, 1 by
 default), run to t_b = --tb.
-The runout L is the front of the connected material (the ``runout`` diagnostic: isolated
-grains do not count), H the top of the same material. The two regimes are fitted by power
+The runout L is the front of the connected deposit (:func:`runs.deposit_extent`: the
+granular particles linked to the wall's by chains of neighbours closer than 1.5 d; grains
+thrown ahead, alone or in small groups, do not count), H the top of the
+same deposit. The two regimes are fitted by power
 laws over a <= 2 and a >= 2.
 """
 import argparse
@@ -46,8 +48,8 @@ def main():
     rows, pts = [], []
     for a, path in zip(args.a, paths):
         r = results(path)
-        run_out = (r["runout"] - args.L0) / args.L0
-        h = r["height"] / args.L0
+        run_out = (r["front"] - args.L0) / args.L0
+        h = r["top"] / args.L0
         pts.append((a, run_out, h))
         rows.append(f"| {a:g} | {run_out:.3f} | {h:.3f} | {r['Ek']:.2g} | {r['n']} | "
                     f"{r['wall_s']:.0f} |")

@@ -55,10 +55,49 @@ def results(path):
         out["Ep_curve"] = d["Ep"][:]
         out["wall_s"] = float(f.attrs["wall_s"])
         out["steps"] = int(f.attrs["steps"])
+        out["wall_hits"] = int(f.attrs.get("wall_hits", -1))
         g = f["snapshots"][sorted(f["snapshots"])[-1]]
         out["n"] = int(g["id"].shape[0])
         out["config"] = f.attrs["config"]
+        x = g["x"][:][g["kind"][:] == 0]
+        d = float(f.attrs["d"]) if "d" in f.attrs else _config_d(out["config"])
+    out["front"], out["top"] = deposit_extent(x, d)
     return out
+
+
+def _config_d(text):
+    import tomllib
+    return float(tomllib.loads(text)["sph"]["d"])
+
+
+def deposit_extent(x, d, reach=1.5):
+    """Front and top of the connected deposit: max x + d/2 and max y + d/2 over the granular
+    particles linked to the one nearest the wall's foot (x = 0, y = 0) by a chain of
+    neighbours closer than reach * d.
+
+    Grains thrown ahead or up, alone or in small groups not in contact with the body, do not
+    count.
+    """
+    r = reach * d
+    cell = np.floor(x / r).astype(np.int64)
+    buckets = {}
+    for i, (cx, cy) in enumerate(cell):
+        buckets.setdefault((cx, cy), []).append(i)
+    above = np.flatnonzero(x[:, 1] >= 0.0)
+    start = int(above[np.argmin(x[above, 0] + x[above, 1])])
+    seen = np.zeros(len(x), bool)
+    seen[start] = True
+    stack = [start]
+    while stack:
+        i = stack.pop()
+        cx, cy = cell[i]
+        for ox in (-1, 0, 1):
+            for oy in (-1, 0, 1):
+                for j in buckets.get((cx + ox, cy + oy), ()):
+                    if not seen[j] and (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 < r * r:
+                        seen[j] = True
+                        stack.append(j)
+    return float(x[seen, 0].max() + 0.5 * d), float(x[seen, 1].max() + 0.5 * d)
 
 
 def ep_error(a, b):

@@ -4,7 +4,8 @@ Usage: .venv/bin/python scripts/speed_vs_error.py [--d 2e-3 1.4e-3 1e-3] [--cs 1
                                                   [--tb 4] [--set KEY=VALUE ...] [--outdir DIR]
 
 For every (d, Cs) the default scene runs to t_b = --tb; recorded: wall time, particle-steps per
-second, runout (L - L0)/L0, final height H/H0 and the E_p(t_b) curve. Errors are taken against
+second, runout (L - L0)/L0 (L the front of the connected deposit, :func:`runs.deposit_extent`),
+final height H/H0 and the E_p(t_b) curve. Errors are taken against
 the most faithful run of the sweep (finest d, stiffest Cs) and against experiment: for a = 0.5
 Lube et al. (2005) give (L - L0)/L0 = lambda_1 a with lambda_1 = 1.2-1.8 (taken here as
 1.5 +- 0.3, i.e. 0.75 +- 0.15) and an undisturbed top, H/H0 = 1. The resolution study (the
@@ -55,13 +56,13 @@ def main():
     L0, H0 = 0.1, 0.05
     rows = []
     for (d, cs), r in res.items():
-        ro = (r["runout"] - L0) / L0
-        hh = r["height"] / H0
+        ro = (r["front"] - L0) / L0
+        hh = r["top"] / H0
         rows.append({
             "d": d, "cs": cs, "n": r["n"], "steps": r["steps"], "wall_s": r["wall_s"],
             "pps": r["n"] * r["steps"] / r["wall_s"], "runout": ro, "height": hh,
-            "err_runout_ref": abs(ro - (ref["runout"] - L0) / L0),
-            "err_height_ref": abs(hh - ref["height"] / H0),
+            "err_runout_ref": abs(ro - (ref["front"] - L0) / L0),
+            "err_height_ref": abs(hh - ref["top"] / H0),
             "err_ep_ref": ep_error(r, ref),
             "err_runout_exp": abs(ro - EXP_RUNOUT), "err_height_exp": abs(hh - EXP_HEIGHT),
         })
@@ -85,8 +86,8 @@ def main():
     if len(ds) == 3:
         ratio = ds[0] / ds[1]
         for cs in args.cs:
-            ro = [(res[(d, cs)]["runout"] - L0) / L0 for d in ds]
-            hh = [res[(d, cs)]["height"] / H0 for d in ds]
+            ro = [(res[(d, cs)]["front"] - L0) / L0 for d in ds]
+            hh = [res[(d, cs)]["top"] / H0 for d in ds]
             conv.append(f"| {cs:g} | {', '.join(f'{v:.3f}' for v in ro)} | {order(ro, ratio):.2f} "
                         f"| {', '.join(f'{v:.3f}' for v in hh)} | {order(hh, ratio):.2f} |")
     text = "\n".join(lines + conv)

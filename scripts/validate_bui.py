@@ -10,8 +10,10 @@ compares the last snapshot with ../shared/seed/bui2008_surface.csv and bui2008_f
 - surface: in bins of width 2d, the top of the material is max y + d/2 over granular particles
   with a granular neighbour (isolated grains do not count); the RMS height difference is taken
   at the experiment's points (the simulated height is 0 where there is no material);
-- runout: the front (the ``runout`` diagnostic) against the end of the measured surface, where
-  it falls below 2 mm;
+- runout: the end of the measured surface, where it falls below 2 mm, against the same rule on
+  the simulated surface (the end of the bins, counted from the wall, in which the material is
+  at least 2 mm deep); the front of the connected material (the ``runout`` diagnostic) is
+  reported beside it;
 - height at the wall: the simulated surface in the first bin against the first measured point;
 - failure line: the top of the material that moved less than 1 mm (per bin of x inside the
   initial column), fitted by a straight line between 10 % and 90 % of H0; its angle from the
@@ -105,6 +107,10 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
     sim_at = np.interp(exp_s[:, 0], xs, top, right=0.0)
     rms = float(np.sqrt(np.mean((sim_at - exp_s[:, 1]) ** 2)))
     exp_end = float(exp_s[np.flatnonzero(exp_s[:, 1] >= 2e-3)[-1], 0])
+    # the same rule on the simulated surface: the end of the run of bins, from the wall, in
+    # which the material is at least 2 mm deep (grains thrown ahead do not extend it)
+    thin = np.flatnonzero(top < 2e-3)
+    sim_end = float(xs[thin[0] - 1] + d) if len(thin) and thin[0] > 0 else float(xs[-1] + d)
     # failure line: top of the grains that moved less than 1 mm, per bin inside the column
     moved = np.hypot(*(x1[gran] - x0g).T)
     still = x1[gran][moved < 1e-3]
@@ -114,6 +120,7 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
     ang_exp, esl, eic = line_angle(exp_f[:, 0], exp_f[:, 1], H0)
     return {
         "tb": tb, "Ek": ek, "rms_mm": 1e3 * rms, "runout_m": runout, "runout_exp_m": exp_end,
+        "runout_2mm_m": sim_end,
         "wall_height_m": float(top[0]), "wall_height_exp_m": float(exp_s[0, 1]),
         "failure_angle_deg": float(ang_sim), "failure_angle_exp_deg": float(ang_exp),
         "surface": (xs, top), "failure": (fx[ok], ftop[ok] - d / 2), "fit": (sl, ic),
@@ -148,13 +155,14 @@ def main():
             print("running", " ".join(cmd), flush=True)
             subprocess.run(cmd, cwd=ROOT, check=True)
         results[model] = evaluate(path, args.d, L0, H0, exp_s, exp_f)
-    rows = ["| model | RMS surface (mm) | runout (m) | height at wall (m) | failure angle (deg) | "
-            "E_k at end | t_b |", "|---|---|---|---|---|---|---|"]
+    rows = ["| model | RMS surface (mm) | runout, front (m) | runout, 2 mm deep (m) | "
+            "height at wall (m) | failure angle (deg) | E_k at end | t_b |",
+            "|---|---|---|---|---|---|---|---|"]
     r0 = next(iter(results.values()))
-    rows.append(f"| experiment | – | {r0['runout_exp_m']:.3f} | {r0['wall_height_exp_m']:.4f} | "
+    rows.append(f"| experiment | – | – | {r0['runout_exp_m']:.3f} | {r0['wall_height_exp_m']:.4f} | "
                 f"{r0['failure_angle_exp_deg']:.1f} | – | – |")
     for model, r in results.items():
-        rows.append(f"| {model} | {r['rms_mm']:.2f} | {r['runout_m']:.3f} | "
+        rows.append(f"| {model} | {r['rms_mm']:.2f} | {r['runout_m']:.3f} | {r['runout_2mm_m']:.3f} | "
                     f"{r['wall_height_m']:.4f} | {r['failure_angle_deg']:.1f} | {r['Ek']:.2g} | "
                     f"{r['tb']:.2f} |")
     table = "\n".join(rows)

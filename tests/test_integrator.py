@@ -84,3 +84,33 @@ def test_dilatancy_expands_the_sheared_material(small_cfg):
     assert np.all(ed[0.0] == 0.0)
     assert ed[15.0].min() >= 0.0 and ed[15.0].max() > 1e-3
     assert vol[15.0] > vol[0.0] * 1.001
+
+
+def test_wall_faces_are_impermeable(small_cfg):
+    # grains shot into the floor and the left wall at 40 m/s (far beyond any collapse speed)
+    # are put back inside the faces and the corrections are counted (D19)
+    cfg = small_cfg("scene.walls=[\"left\", \"right\", \"floor\"]")
+    sim = make_sim(cfg)
+    p = sim.parts
+    g = np.flatnonzero(p.kind[: p.n_owned] == 0)
+    low = g[np.argsort(p.x[g, 1])[:5]]
+    p.v[low, 1] = p.vp[low, 1] = -40.0
+    p.v[low[:2], 0] = p.vp[low[:2], 0] = -40.0
+    for _ in range(300):
+        sim.step()
+    x = granular(sim, "x")
+    assert sim.wall_hits > 0
+    assert x[:, 1].min() >= 0.0 and x[:, 0].min() >= 0.0 and x[:, 0].max() <= cfg.scene.length
+    assert np.isfinite(granular(sim, "v")).all()
+
+
+def test_wall_faces_follow_the_scene(small_cfg):
+    from psph.integrator import wall_faces
+    cfg = small_cfg("scene.walls=[\"floor\"]")
+    lo, hi, left, right, top = wall_faces(cfg)
+    assert lo == 0.0 and hi == pytest.approx(cfg.floor_length)
+    assert left == -np.inf and right == np.inf
+    cfg = small_cfg()
+    lo, hi, left, right, top = wall_faces(cfg)
+    assert lo == pytest.approx(-cfg.scene.wall_layers * cfg.sph.d) and left == 0.0
+    assert right == np.inf and top >= 1.2 * cfg.scene.height

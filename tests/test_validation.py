@@ -1,5 +1,6 @@
 """A small validation case in the suite: the Bui et al. (2008) rod collapse with the
-Drucker-Prager model at a coarse resolution (d = 5 mm), against a stored expectation.
+Drucker-Prager model of run/bui2008.toml at a coarse resolution (d = 5 mm, to its t_b = 6),
+against a stored expectation.
 
 The expectation (tests/data/bui2008_small.json) was produced by this very case; the tolerances
 are stated there. The test also checks the run against the experiment with a loose bound.
@@ -14,11 +15,12 @@ import pytest
 from test_cli import ROOT, psph
 
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
+import runs  # noqa: E402,F401
 import validate_bui  # noqa: E402
 
 EXPECT = os.path.join(ROOT, "tests", "data", "bui2008_small.json")
 SEED = os.path.join(os.path.dirname(ROOT), "shared", "seed")
-ARGS = ["--set", "sph.d=5e-3", "--set", "time.tb_end=4.0", "--set", "output.snapshot_every_tb=4.0"]
+ARGS = ["--set", "sph.d=5e-3", "--set", "output.snapshot_every_tb=6.0"]
 
 
 @pytest.mark.skipif(not os.path.exists(os.path.join(SEED, "bui2008_surface.csv")),
@@ -40,3 +42,18 @@ def test_bui2008_small_against_stored_expectation(tmp_path):
     assert abs(got["runout_m"] - got["runout_exp_m"]) < 0.1
     assert got["Ek"] < 1e-2
     assert np.isfinite(got["failure_angle_deg"])
+
+
+def test_deposit_extent_ignores_grains_thrown_ahead():
+    import runs
+    d = 1e-3
+    i, j = np.meshgrid(np.arange(20), np.arange(5))
+    body = np.column_stack([(i.ravel() + 0.5) * d, (j.ravel() + 0.5) * d])
+    pair = np.array([[0.05, 0.5 * d], [0.05 + d, 0.5 * d]])       # touching each other only
+    flyer = np.array([[0.005, 0.02]])                                # above the body
+    front, top = runs.deposit_extent(np.concatenate([body, pair, flyer]), d)
+    assert front == pytest.approx(20 * d)
+    assert top == pytest.approx(5 * d)
+    # a continuous layer on the floor is part of the deposit
+    layer = np.column_stack([(np.arange(20, 40) + 0.5) * d, np.full(20, 0.5 * d)])
+    assert runs.deposit_extent(np.concatenate([body, layer]), d)[0] == pytest.approx(40 * d)
