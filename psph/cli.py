@@ -10,10 +10,12 @@ import os
 import sys
 
 #: The built-in default scene: the paper's column (geometry, material, kernel) at a coarser
-#: resolution and a softer sound speed, sized to finish in about 3 minutes on 2 ranks of a
-#: 2-core machine.  run/paper_column.toml holds the paper's full settings.
+#: resolution and a softer sound speed, with the Maxwell form of the paper's deviator (D18):
+#: the recommended setting of the speed-against-error sweep (docs/performance.md), about
+#: 1.5 minutes on one core.  run/paper_column.toml holds the paper's full settings.
 DEFAULT_SCENE = {
-    "sph": {"d": 1.0e-3, "cs": 60.0},
+    "sph": {"d": 1.4e-3, "cs": 60.0},
+    "material": {"deviator": "maxwell"},
 }
 
 
@@ -114,8 +116,9 @@ def main(argv: list[str] | None = None) -> int:
               + (f" into {path}" if not append else ""), flush=True)
     elif dist.rank == 0 and not args.scene and not args.quiet:
         print(f"psph: no scene given: running the built-in default (the paper's column at "
-              f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, about 3 minutes on 2 ranks); "
-              f"run/paper_column.toml has the paper's full settings", flush=True)
+              f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, Maxwell deviator, about 1.5 "
+              f"minutes on one core); run/paper_column.toml has the paper's full settings",
+              flush=True)
 
     from .driver import run
 

@@ -6,6 +6,9 @@
   one other granular particle (a neighbour closer than h), so isolated particles thrown ahead
   do not decide it; ``height``: the largest y + d/2 over the same particles;
 - ``max_speed`` over granular particles; ``dt``; ``imbalance`` of the decomposition.
+
+:func:`deposit_extent`, the front and top of the connected deposit, is the stricter rule the
+validation uses and the run summary prints at the end (docs/validation.md).
 """
 from __future__ import annotations
 
@@ -105,3 +108,47 @@ class Diagnostics:
         out = {k: np.asarray(v[k0:]) for k, v in self.records.items()}
         self.n_flushed = len(self.records["step"])
         return out
+
+
+def deposit_extent(x, d, reach=1.5):
+    """Front and top of the connected deposit: max x + d/2 and max y + d/2 over the granular
+    particles linked to the one nearest the wall's foot (x = 0, y = 0) by a chain of
+    neighbours closer than reach * d.
+
+    Grains thrown ahead or up, alone or in small groups not in contact with the body, do not
+    count.  Run once at the end (a Python walk over the particles), not in the time step.
+
+    Parameters
+    ----------
+    x : ndarray
+        Granular positions, shape (N, 2), m.
+    d : float
+        Particle diameter, m.
+    reach : float
+        Contact distance in units of d.
+
+    Returns
+    -------
+    tuple of float
+        (front, top), m.
+    """
+    r = reach * d
+    cell = np.floor(x / r).astype(np.int64)
+    buckets = {}
+    for i, (cx, cy) in enumerate(cell):
+        buckets.setdefault((cx, cy), []).append(i)
+    above = np.flatnonzero(x[:, 1] >= 0.0)
+    start = int(above[np.argmin(x[above, 0] + x[above, 1])])
+    seen = np.zeros(len(x), bool)
+    seen[start] = True
+    stack = [start]
+    while stack:
+        i = stack.pop()
+        cx, cy = cell[i]
+        for ox in (-1, 0, 1):
+            for oy in (-1, 0, 1):
+                for j in buckets.get((cx + ox, cy + oy), ()):
+                    if not seen[j] and (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 < r * r:
+                        seen[j] = True
+                        stack.append(j)
+    return float(x[seen, 0].max() + 0.5 * d), float(x[seen, 1].max() + 0.5 * d)

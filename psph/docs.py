@@ -35,6 +35,7 @@ field registries by `python -m psph.docs`.
 | `my0` | Σ m y(0) over granular particles (kg), the normaliser of `Ep` and `Ek` |
 | `wall_s`, `steps` | wall-clock seconds and steps of the run that wrote the file last (written at its end) |
 | `wall_hits` | grains that run put back inside a wall face (docs/model.md, D19; written at its end) |
+| `deposit_front`, `deposit_top` | front and top of the connected deposit at the end of that run, m (`diagnostics.deposit_extent`, docs/validation.md) |
 
 ## `/snapshots/NNNNNN`
 

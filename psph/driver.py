@@ -10,7 +10,7 @@ import numpy as np
 from . import scene as scene_mod
 from .config import Config
 from .decomposition import Distributor
-from .diagnostics import Diagnostics
+from .diagnostics import Diagnostics, deposit_extent
 from .integrator import PHASES, Simulation
 from .io import Output, complete_snapshots
 from .particles import STATE_WIDTH
@@ -157,6 +157,8 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
         diag.record()
     wall_hits = dist.allsum_int(sim.wall_hits)
+    got = dist.gather_owned(sim.parts, ("kind", "x"))
+    front, top = deposit_extent(got["x"][got["kind"] == 0], cfg.sph.d)
     if out:
         out.append_diagnostics(diag.unflushed())
         last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
@@ -166,6 +168,8 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         out.f.attrs["wall_s"] = dist.bcast(time.perf_counter() - t_start)
         out.f.attrs["steps"] = sim.step_count - steps0
         out.f.attrs["wall_hits"] = wall_hits
+        out.f.attrs["deposit_front"] = front
+        out.f.attrs["deposit_top"] = top
         out.close()
     wall = time.perf_counter() - t_start
     loop = time.perf_counter() - t_loop
@@ -179,6 +183,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "final": final, "phases": dict(zip(PHASES, phases)),
         "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
         "ghost_share": ghosts / n_total, "wall_hits": wall_hits,
+        "deposit": (front, top),
     }
     if dist.rank == 0 and not quiet:
         print_summary(cfg, summary, output_path)
@@ -193,9 +198,11 @@ def print_summary(cfg: Config, s: dict, output_path) -> None:
         "psph: done",
         f"  steps {s['steps']}  wall {fmt_seconds(s['wall_s'])}  "
         f"({s['particle_steps_per_s']:.3g} particle-steps/s over {s['n_particles']} particles)",
-        f"  t_b {f['tb']:.3f}   runout {f['runout'] * 1e3:.2f} mm  "
-        f"((L - L0)/L0 = {(f['runout'] - L0) / L0:.3f})   final height {f['height'] * 1e3:.2f} mm "
-        f"(H/H0 = {f['height'] / H0:.3f})",
+        f"  t_b {f['tb']:.3f}   deposit: runout {s['deposit'][0] * 1e3:.2f} mm  "
+        f"((L - L0)/L0 = {(s['deposit'][0] - L0) / L0:.3f})   height {s['deposit'][1] * 1e3:.2f} mm "
+        f"(H/H0 = {s['deposit'][1] / H0:.3f})",
+        f"  front of touching grains {f['runout'] * 1e3:.2f} mm "
+        f"((L - L0)/L0 = {(f['runout'] - L0) / L0:.3f}), top {f['height'] * 1e3:.2f} mm",
         f"  Ep {f['Ep']:.4f}  Ek {f['Ek']:.3g}  max speed {f['max_speed']:.3g} m/s  "
         f"list rebuilds {s['rebuilds']}  rebalances {s['rebalances']}  imbalance {f['imbalance']:.3f}  "
         f"ghosts {100 * s['ghost_share']:.1f} % of particles  "

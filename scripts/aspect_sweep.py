@@ -6,7 +6,8 @@ Usage: .venv/bin/python scripts/aspect_sweep.py [--a 0.5 1 2 4 8] [--L0 0.04] [-
 
 Each column is L0 long and a L0 high against a wall at x = 0, resolved by --per-side
 particles across its shorter side, Cs = k max(30, 15 sqrt(g H0)) m/s (k = --cs-scale, 1 by
-default), run to t_b = --tb.
+default), run to t_b = --tb, on a floor L0 (3 + 3a) long (longer than the scene default, so
+that no deposit reaches the floor's end).
 The runout L is the front of the connected deposit (:func:`runs.deposit_extent`: the
 granular particles linked to the wall's by chains of neighbours closer than 1.5 d; grains
 thrown ahead, alone or in small groups, do not count), H the top of the
@@ -42,6 +43,7 @@ def main():
         jobs.append(dict(path=os.path.join(args.outdir, f"aspect{args.tag}-{a:g}.h5"),
                          reuse=args.reuse,
                          overrides=[f"scene.length={args.L0!r}", f"scene.height={H0!r}",
+                                    f"scene.floor_length={args.L0 * (3.0 + 3.0 * a)!r}",
                                     f"sph.d={d!r}", f"sph.cs={cs!r}", f"time.tb_end={args.tb!r}",
                                     "output.snapshot_every_tb=1.0", *args.overrides]))
     paths = run_all(jobs, args.jobs)

@@ -6,6 +6,8 @@ from concurrent.futures import ThreadPoolExecutor
 import h5py
 import numpy as np
 
+from psph.diagnostics import deposit_extent
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PY = os.path.join(ROOT, ".venv", "bin", "python")
 
@@ -68,36 +70,6 @@ def results(path):
 def _config_d(text):
     import tomllib
     return float(tomllib.loads(text)["sph"]["d"])
-
-
-def deposit_extent(x, d, reach=1.5):
-    """Front and top of the connected deposit: max x + d/2 and max y + d/2 over the granular
-    particles linked to the one nearest the wall's foot (x = 0, y = 0) by a chain of
-    neighbours closer than reach * d.
-
-    Grains thrown ahead or up, alone or in small groups not in contact with the body, do not
-    count.
-    """
-    r = reach * d
-    cell = np.floor(x / r).astype(np.int64)
-    buckets = {}
-    for i, (cx, cy) in enumerate(cell):
-        buckets.setdefault((cx, cy), []).append(i)
-    above = np.flatnonzero(x[:, 1] >= 0.0)
-    start = int(above[np.argmin(x[above, 0] + x[above, 1])])
-    seen = np.zeros(len(x), bool)
-    seen[start] = True
-    stack = [start]
-    while stack:
-        i = stack.pop()
-        cx, cy = cell[i]
-        for ox in (-1, 0, 1):
-            for oy in (-1, 0, 1):
-                for j in buckets.get((cx + ox, cy + oy), ()):
-                    if not seen[j] and (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 < r * r:
-                        seen[j] = True
-                        stack.append(j)
-    return float(x[seen, 0].max() + 0.5 * d), float(x[seen, 1].max() + 0.5 * d)
 
 
 def ep_error(a, b):

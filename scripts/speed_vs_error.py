@@ -81,15 +81,21 @@ def main():
                      f"{r['err_ep_ref']:.4f} | {r['err_runout_exp']:.3f} | "
                      f"{r['err_height_exp']:.3f} | {'*' if r['pareto'] else ''} |")
     conv = ["", "| Cs (m/s) | runout at d = " + ", ".join(f"{1e3 * d:g}" for d in args.d) +
-            " mm | observed order (runout) | H/H0 | observed order (H) |", "|---|---|---|---|---|"]
+            " mm | observed order (runout) | H/H0 | observed order (H) | "
+            "RMS E_p difference, d1-d2 and d2-d3 | observed order (E_p) |",
+            "|---|---|---|---|---|---|---|"]
     ds = sorted(args.d, reverse=True)
     if len(ds) == 3:
         ratio = ds[0] / ds[1]
         for cs in args.cs:
             ro = [(res[(d, cs)]["front"] - L0) / L0 for d in ds]
             hh = [res[(d, cs)]["top"] / H0 for d in ds]
+            e12 = ep_error(res[(ds[0], cs)], res[(ds[1], cs)])
+            e23 = ep_error(res[(ds[1], cs)], res[(ds[2], cs)])
+            p_ep = math.log(e12 / e23) / math.log(ratio) if e12 > 0 and e23 > 0 else float("nan")
             conv.append(f"| {cs:g} | {', '.join(f'{v:.3f}' for v in ro)} | {order(ro, ratio):.2f} "
-                        f"| {', '.join(f'{v:.3f}' for v in hh)} | {order(hh, ratio):.2f} |")
+                        f"| {', '.join(f'{v:.3f}' for v in hh)} | {order(hh, ratio):.2f} "
+                        f"| {e12:.4f}, {e23:.4f} | {p_ep:.2f} |")
     text = "\n".join(lines + conv)
     print(text)
     with open(os.path.join(args.outdir, f"speed_vs_error{args.tag}.md"), "w") as fh:

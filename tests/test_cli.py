@@ -51,9 +51,11 @@ def test_short_run_writes_the_layout(tmp_path):
     out = tmp_path / "run.h5"
     r = psph(*TINY, "--output", str(out))
     assert r.returncode == 0, r.stderr
-    assert "runout" in r.stdout and "final height" in r.stdout
+    assert "deposit: runout" in r.stdout and "front of touching grains" in r.stdout
     with h5py.File(out, "r") as f:
         assert "[sph]" in f.attrs["config"] and f.attrs["psph_version"]
+        assert 0 < f.attrs["deposit_front"] and 0 < f.attrs["deposit_top"]
+        assert f.attrs["wall_hits"] >= 0
         snaps = sorted(f["snapshots"])
         assert snaps[0] == "000000" and len(snaps) >= 3
         g = f["snapshots"][snaps[-1]]

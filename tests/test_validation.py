@@ -57,3 +57,9 @@ def test_deposit_extent_ignores_grains_thrown_ahead():
     # a continuous layer on the floor is part of the deposit
     layer = np.column_stack([(np.arange(20, 40) + 0.5) * d, np.full(20, 0.5 * d)])
     assert runs.deposit_extent(np.concatenate([body, layer]), d)[0] == pytest.approx(40 * d)
+
+
+def test_deposit_extent_lives_in_the_package():
+    # the scripts and the run summary use one rule
+    from psph.diagnostics import deposit_extent
+    assert runs.deposit_extent is deposit_extent
