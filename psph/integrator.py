@@ -24,6 +24,7 @@ from .decomposition import Distributor
 from .kernels import kernel_constants
 from .neighbours import NeighbourList
 from .particles import Particles
+from .scene import side_wall_rows
 from .stress import DEVIATOR_CODES, dp_constants
 
 #: sph.gradient_kernel choices: the paper's (14), or the derivative of (13).
@@ -104,7 +105,7 @@ def wall_faces(cfg) -> np.ndarray:
 
     The floor's face y = 0 spans the boundary particles under it, from x = -layers d (0
     without a left wall) to the floor's end; a missing side wall is at -inf / +inf.  The side
-    walls are 1.2 H0 high (:func:`psph.scene.build`).
+    walls' height is :func:`psph.scene.side_wall_rows`.
     """
     sc, d = cfg.scene, cfg.sph.d
     walls = set(sc.walls)
@@ -113,7 +114,7 @@ def wall_faces(cfg) -> np.ndarray:
         fl = max(fl, sc.length)
     lo = -sc.wall_layers * d if "left" in walls else 0.0
     hi = fl + (sc.wall_layers * d if "right" in walls else 0.0)
-    top = (round(1.2 * sc.height / d) + 1) * d
+    top = side_wall_rows(sc.height, d) * d
     return np.array([lo, hi, 0.0 if "left" in walls else -np.inf,
                      sc.length if "right" in walls else np.inf, top])
 

@@ -72,6 +72,11 @@ def lattice_kernel_sum(h: float, d: float, cf: float, lattice: str) -> float:
     return float(sum(w_f(float(ri), h, cf) for ri in r))
 
 
+def side_wall_rows(height: float, d: float) -> int:
+    """Rows of boundary particles in a side wall: the walls stand 1.2 H0 high."""
+    return round(1.2 * height / d) + 1
+
+
 def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
     """Vertical geostatic stress q = -sigma_yy = rho0 g (H0 - y), Pa.
 
@@ -139,7 +144,7 @@ def build(cfg: Config) -> Scene:
     bnd = []
     fi, fk = np.meshgrid(np.arange(i0, i1), np.arange(nl), indexing="xy")
     bnd.append(np.column_stack([(fi.ravel() + 0.5) * d, -(fk.ravel() + 0.5) * d]))
-    nwy = round(1.2 * sc.height / d) + 1
+    nwy = side_wall_rows(sc.height, d)
     wj, wk = np.meshgrid(np.arange(nwy), np.arange(nl), indexing="xy")
     if "left" in walls:
         bnd.append(np.column_stack([-(wk.ravel() + 0.5) * d, (wj.ravel() + 0.5) * d]))
