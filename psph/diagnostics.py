@@ -132,12 +132,14 @@ def deposit_extent(x, d, reach=1.5):
     tuple of float
         (front, top), m.
     """
+    above = np.flatnonzero(x[:, 1] >= 0.0)
+    if len(above) == 0:         # every grain has left over the floor's end
+        return float("nan"), float("nan")
     r = reach * d
     cell = np.floor(x / r).astype(np.int64)
     buckets = {}
     for i, (cx, cy) in enumerate(cell):
         buckets.setdefault((cx, cy), []).append(i)
-    above = np.flatnonzero(x[:, 1] >= 0.0)
     start = int(above[np.argmin(x[above, 0] + x[above, 1])])
     seen = np.zeros(len(x), bool)
     seen[start] = True

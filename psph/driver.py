@@ -157,8 +157,10 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
         diag.record()
     wall_hits = dist.allsum_int(sim.wall_hits)
+    # the connected deposit, walked once on rank 0 (the gather is the end's only collective)
     got = dist.gather_owned(sim.parts, ("kind", "x"))
-    front, top = deposit_extent(got["x"][got["kind"] == 0], cfg.sph.d)
+    front, top = dist.bcast(deposit_extent(got["x"][got["kind"] == 0], cfg.sph.d)
+                            if dist.rank == 0 else None)
     if out:
         out.append_diagnostics(diag.unflushed())
         last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]

@@ -1,6 +1,7 @@
 """Helpers for the validation and sweep scripts: run psph in subprocesses, read results."""
 import os
 import subprocess
+import tomllib
 from concurrent.futures import ThreadPoolExecutor
 
 import h5py
@@ -61,15 +62,14 @@ def results(path):
         g = f["snapshots"][sorted(f["snapshots"])[-1]]
         out["n"] = int(g["id"].shape[0])
         out["config"] = f.attrs["config"]
-        x = g["x"][:][g["kind"][:] == 0]
-        d = float(f.attrs["d"]) if "d" in f.attrs else _config_d(out["config"])
-    out["front"], out["top"] = deposit_extent(x, d)
+        if "deposit_front" in f.attrs:
+            out["front"] = float(f.attrs["deposit_front"])
+            out["top"] = float(f.attrs["deposit_top"])
+        else:   # a file from before the run summary measured the deposit
+            x = g["x"][:][g["kind"][:] == 0]
+            d = float(tomllib.loads(out["config"])["sph"]["d"])
+            out["front"], out["top"] = deposit_extent(x, d)
     return out
-
-
-def _config_d(text):
-    import tomllib
-    return float(tomllib.loads(text)["sph"]["d"])
 
 
 def ep_error(a, b):
