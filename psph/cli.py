@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     import tomllib
 
-    from .config import ConfigError, load
+    from .config import ConfigError, load, unused_keys
     from .io import OutputExists, read_snapshot
 
     lead = os.environ.get("PMI_RANK", "0") in ("0", "")
@@ -86,6 +86,9 @@ def main(argv: list[str] | None = None) -> int:
         if lead:
             print(f"psph: error: {exc}", file=sys.stderr)
         return 2
+    if lead:
+        for line in unused_keys(cfg):
+            print(line, file=sys.stderr, flush=True)
     append = bool(args.restart) and not args.output
     path = args.restart if append else (args.output or cfg.output.path)
     auto_name = (not args.output and "output.path" not in cfg.explicit and not args.overwrite

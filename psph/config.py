@@ -8,40 +8,14 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
-from typing import Any, Callable
+
+from . import physics
+from typing import Any
 
 
-class ConfigError(ValueError):
-    """A scene file or override that cannot be used; the message is one line."""
+from .keys import ConfigError, Key, nonneg, open01, positive
 
-
-@dataclass(frozen=True)
-class Key:
-    """One configuration key: default, type, unit, description and an optional check."""
-
-    default: Any
-    kind: type
-    unit: str
-    doc: str
-    check: Callable[[Any], str | None] | None = None
-    choices: tuple | None = None
-
-
-def _positive(v):
-    return None if v > 0 else "must be > 0"
-
-
-def _nonneg(v):
-    return None if v >= 0 else "must be >= 0"
-
-
-def _open01(v):
-    return None if 0 < v < 1 else "must lie in (0, 1)"
-
-
-def _angle(v):
-    return None if 0 < v < 90 else "must lie in (0, 90) degrees"
+__all__ = ["ConfigError", "Key", "Config", "SCHEMA", "load", "unused_keys", "describe_schema"]
 
 
 def _walls(v):
@@ -53,111 +27,63 @@ def _walls(v):
     return None
 
 
-SCHEMA: dict[str, dict[str, Key]] = {
+#: Keys of the core: geometry, discretisation, time, output, parallel, and the choices of
+#: physics components (material.model, sph.density, scene.channel_width); the components
+#: declare their own keys (:func:`psph.physics.declared_keys`).
+CORE_SCHEMA: dict[str, dict[str, Key]] = {
     "scene": {
-        "length": Key(0.1, float, "m", "initial column length L0 (along x)", _positive),
-        "height": Key(0.05, float, "m", "initial column height H0 (along y)", _positive),
+        "length": Key(0.1, float, "m", "initial column length L0 (along x)", positive),
+        "height": Key(0.05, float, "m", "initial column height H0 (along y)", positive),
         "walls": Key(["left", "floor"], list, "-",
                      "fixed walls of boundary particles: 'left' at x = 0, 'right' at x = L0 "
                      "(a gate that is never removed), 'floor' at y = 0", _walls),
         "floor_length": Key(0.0, float, "m",
                             "length of the floor from x = 0; 0 chooses "
                             "L0*max(2 + 3*a^(2/3), 1 + 3*a), a = H0/L0",
-                            _nonneg),
+                            nonneg),
         "lattice": Key("hex", str, "-", "initial particle lattice", None,
                        ("square", "hex")),
-        "wall_stress": Key("mirror", str, "-",
-                           "stress of boundary particles: own pressure plus the granular "
-                           "neighbours' deviator ('mirror'), or pressure only", None,
-                           ("mirror", "pressure")),
         "wall_layers": Key(2, int, "-", "layers of boundary particles in each wall",
                            lambda v: None if 1 <= v <= 6 else "must lie in 1..6"),
-        "g": Key(9.81, float, "m/s^2", "gravitational acceleration", _positive),
+        "g": Key(9.81, float, "m/s^2", "gravitational acceleration", positive),
         "channel_width": Key(0.0, float, "m",
                              "width W of a quasi-2-D channel: its two side walls, parallel to "
                              "the x-y plane, rub the flow with Coulomb friction (D20); 0 is "
-                             "plane strain, no side walls", _nonneg),
-        "side_wall_friction_deg": Key(0.0, float, "deg",
-                                      "friction angle delta_w between the grains and the "
-                                      "channel's side walls (with channel_width > 0)",
-                                      lambda v: None if 0 <= v < 90
-                                      else "must lie in [0, 90) degrees"),
+                             "plane strain, no side walls", nonneg),
     },
     "material": {
         "model": Key("hypoplastic", str, "-",
                      "stress model: the paper's stationary hypoplastic deviator (4)/(17), or "
                      "the elastic-perfectly-plastic Drucker-Prager model of Bui et al. (2008)",
-                     None, ("hypoplastic", "drucker_prager")),
-        "youngs_modulus": Key(0.84e6, float, "Pa",
-                              "Young's modulus E (drucker_prager, and the hypoplastic "
-                              "deviator 'maxwell')", _positive),
-        "poisson": Key(0.3, float, "-", "Poisson's ratio (as youngs_modulus)",
-                       lambda v: None if 0 <= v < 0.5 else "must lie in [0, 0.5)"),
-        "psi_deg": Key(0.0, float, "deg",
-                       "dilatancy angle psi of the plastic potential (drucker_prager; 0 is "
-                       "plastic flow without volume change, psi = phi is associated flow)",
-                       lambda v: None if 0 <= v < 90 else "must lie in [0, 90) degrees"),
-        "k0": Key(1.0, float, "-",
-                  "earth-pressure coefficient of the initial geostatic stress, "
-                  "sigma_xx = k0 sigma_yy (drucker_prager; 1 is isotropic, 1 - sin(phi) is "
-                  "Jaky's K0 of a deposit at rest)",
-                  lambda v: None if 0 < v <= 1 else "must lie in (0, 1]"),
-        "rho_s": Key(2650.0, float, "kg/m^3", "grain (solid) density", _positive),
-        "porosity": Key(0.35, float, "-", "porosity; rho0 = (1 - porosity) rho_s", _open01),
-        "phi_deg": Key(28.0, float, "deg", "internal friction angle", _angle),
-        "cohesion": Key(0.0, float, "Pa", "cohesion c", _nonneg),
-        "c0": Key(0.1, float, "-", "hypoplastic constant c0 of (4)", _positive),
-        "deviator": Key("implicit", str, "-",
-                        "deviator (4): 'implicit' (s = lambda e solving (4), s:e >= 0), "
-                        "'explicit' ((17) with s:e >= 0), 'paper' ((17) as printed, "
-                        "s = -lambda e), or 'maxwell' (the implicit (4) as the steady state "
-                        "of ds/dt = 2G e - 2G s/lambda, Jaumann rate: holds static shear, "
-                        "no visc_cap; G from youngs_modulus and poisson)", None,
-                        ("implicit", "explicit", "paper", "maxwell")),
-        "eta": Key(1e-4, float, "Pa/s", "regulariser eta of (4) and (7)", _positive),
-        "yield_invariant": Key("plane_strain", str, "-",
-                               "I_sigma1 of (6)-(7): trace of the plane-strain stress (-3P, "
-                               "for which (8) matches Mohr-Coulomb) or the paper's in-plane "
-                               "sum (-2P)", None, ("plane_strain", "paper")),
-        "visc_cap": Key(0.5, float, "-",
-                        "ceiling kappa on the deviator's lambda = |s|/|e|, "
-                        "lambda <= kappa rho0 h Cs, for a stable explicit step (0: none, "
-                        "as in the paper)", _nonneg),
+                     None, tuple(physics.STRESS_MODELS)),
+        "rho_s": Key(2650.0, float, "kg/m^3", "grain (solid) density", positive),
+        "porosity": Key(0.35, float, "-", "porosity; rho0 = (1 - porosity) rho_s", open01),
     },
     "sph": {
-        "d": Key(0.78e-3, float, "m", "particle diameter = initial spacing", _positive),
+        "d": Key(0.78e-3, float, "m", "particle diameter = initial spacing", positive),
         "h_over_d": Key(1.1, float, "-", "smoothing length h = a_s d (support radius)",
                         lambda v: None if 1.0 < v <= 3.0 else "must lie in (1, 3]"),
-        "cs": Key(600.0, float, "m/s", "sound speed Cs; B = rho0 Cs^2", _positive),
-        "cfl": Key(0.2, float, "-", "Courant number C_u", _open01),
-        "kernel": Key("normalised", str, "-",
-                      "kernel constants: 'normalised' (1/h^2, 10/(pi h^2)) or 'paper' "
-                      "(10/(3 pi h^2), 22/(pi h^2))", None, ("normalised", "paper")),
+        "cs": Key(600.0, float, "m/s", "sound speed Cs; B = rho0 Cs^2", positive),
+        "cfl": Key(0.2, float, "-", "Courant number C_u", open01),
         "density": Key("continuity", str, "-",
                        "density from the continuity equation (1), or by summation (15) as "
-                       "in the paper", None, ("continuity", "summation")),
-        "density_floor": Key(True, bool, "-",
-                             "with the continuity equation, keep rho >= rho0 (a dilated, "
-                             "pressure-free state is not remembered)"),
-        "gradient_kernel": Key("interpolation", str, "-",
-                               "kernel of all gradients: the paper's (14), or the derivative "
-                               "of the interpolation kernel (13)", None, ("paper", "interpolation")),
+                       "in the paper", None, tuple(physics.DENSITIES)),
         "gradient_correction": Key("none", str, "-",
                                    "where gradients are multiplied by the inverse moment matrix: "
                                    "nowhere, in the strain rate only, or also in the momentum "
                                    "equation (symmetrised)", None, ("none", "strain", "all")),
-        "alpha_visc": Key(0.01, float, "-", "Monaghan artificial viscosity a_mu", _nonneg),
-        "eps_visc": Key(0.001, float, "-", "artificial viscosity e_r", _positive),
+        "alpha_visc": Key(0.01, float, "-", "Monaghan artificial viscosity a_mu", nonneg),
+        "eps_visc": Key(0.001, float, "-", "artificial viscosity e_r", positive),
         "verlet_reset": Key(50, int, "-", "a first-order Verlet step every this many steps",
                             lambda v: None if v >= 2 else "must be >= 2"),
         "skin_over_d": Key(0.3, float, "-", "neighbour-list skin, in units of d",
                            lambda v: None if 0 < v <= 2 else "must lie in (0, 2]"),
     },
     "time": {
-        "tb_end": Key(4.0, float, "-", "end time in t_b = t / sqrt(H0/g)", _positive),
+        "tb_end": Key(4.0, float, "-", "end time in t_b = t / sqrt(H0/g)", positive),
         "diag_every": Key(100, int, "steps", "diagnostics every this many steps",
                           lambda v: None if v >= 1 else "must be >= 1"),
-        "progress_s": Key(15.0, float, "s", "seconds between progress lines", _positive),
+        "progress_s": Key(15.0, float, "s", "seconds between progress lines", positive),
         "max_steps": Key(0, int, "steps", "stop after this many steps (0: no limit)",
                          lambda v: None if v >= 0 else "must be >= 0"),
     },
@@ -165,7 +91,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "path": Key("psph_run.h5", str, "-",
                     "HDF5 output file (when not given, an existing one is never replaced: "
                     "psph_run-1.h5, ... is used)"),
-        "snapshot_every_tb": Key(0.5, float, "-", "snapshot interval in t_b", _positive),
+        "snapshot_every_tb": Key(0.5, float, "-", "snapshot interval in t_b", positive),
     },
     "parallel": {
         "rebalance_threshold": Key(1.1, float, "-",
@@ -173,6 +99,24 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                    lambda v: None if v > 1 else "must be > 1"),
     },
 }
+
+
+def _schema() -> dict[str, dict[str, Key]]:
+    """The core keys with every component's declared keys added to their sections."""
+    out = {sec: dict(keys) for sec, keys in CORE_SCHEMA.items()}
+    for name, key in physics.declared_keys().items():
+        sec, k = name.split(".", 1)
+        if k in out[sec]:
+            raise RuntimeError(f"{name} is declared by the core and by a component")
+        out[sec][k] = key
+    return out
+
+
+#: Every key: section -> key -> :class:`Key` (the core's and the components').
+SCHEMA = _schema()
+
+#: Keys read whatever components are chosen: everything in the core schema.
+CORE_KEYS = frozenset(f"{sec}.{k}" for sec, keys in CORE_SCHEMA.items() for k in keys)
 
 
 class Config:
@@ -358,33 +302,41 @@ def _check_consistency(cfg: Config, source: str) -> None:
     if sc.floor_length and sc.floor_length < sc.length:
         raise ConfigError(f"{source}: scene.floor_length = {sc.floor_length!r}: "
                           f"must be at least scene.length = {sc.length!r}")
-    if sc.side_wall_friction_deg > 0.0 and sc.channel_width == 0.0:
-        raise ConfigError(f"{source}: scene.side_wall_friction_deg = "
-                          f"{sc.side_wall_friction_deg!r}: side walls need "
-                          f"scene.channel_width > 0")
-    mat = cfg.material
-    if mat.psi_deg > mat.phi_deg:
-        raise ConfigError(f"{source}: material.psi_deg = {mat.psi_deg!r}: must not exceed "
-                          f"material.phi_deg = {mat.phi_deg!r} (plastic work would be negative)")
-    if mat.psi_deg != 0.0 and mat.model != "drucker_prager":
-        raise ConfigError(f"{source}: material.psi_deg = {mat.psi_deg!r}: dilatancy needs "
-                          f"material.model = \"drucker_prager\"")
-    holds_shear = mat.model == "drucker_prager" or mat.deviator == "maxwell"
-    if mat.k0 != 1.0 and not holds_shear:
-        raise ConfigError(f"{source}: material.k0 = {mat.k0!r}: an anisotropic initial stress "
-                          f"needs material.model = \"drucker_prager\" or material.deviator = "
-                          f"\"maxwell\" (the stationary deviator holds no static shear)")
+    for comp in physics.chosen(cfg):
+        comp.check(cfg, source)
     n = (cfg.floor_length / d) * (sc.height / d)
     if n > 5e7:
         raise ConfigError(f"{source}: sph.d = {d!r}: about {n:.2g} particles, too many")
 
 
+def unused_keys(cfg: Config) -> list[str]:
+    """One warning line per key given explicitly that none of the chosen components reads.
+
+    The run goes on (so that ``--set material.model=...`` on an existing scene still runs);
+    each line names the key and the components that would read it.
+    """
+    used = set(CORE_KEYS)
+    for comp in physics.chosen(cfg):
+        used.update(comp.uses)
+    lines = []
+    for name in sorted(cfg.explicit - used):
+        readers = sorted({c.name for c in physics.all_components() if name in c.uses})
+        sec, key = name.split(".", 1)
+        value = getattr(getattr(cfg, sec), key)
+        lines.append(f"psph: warning: {name} = {value!r} is not used by this run's physics "
+                     f"(it is read by: {', '.join(readers)})")
+    return lines
+
+
 def describe_schema() -> str:
-    """Return a Markdown table of every key (drives docs/config.md)."""
-    rows = ["| key | default | unit | meaning |", "|---|---|---|---|"]
+    """Return a Markdown table of every key and who reads it (drives docs/config.md)."""
+    rows = ["| key | default | unit | meaning | read by |", "|---|---|---|---|---|"]
     for sec, keys in SCHEMA.items():
         for k, spec in keys.items():
+            name = f"{sec}.{k}"
             choices = f" ({' / '.join(spec.choices)})" if spec.choices else ""
-            rows.append(f"| `{sec}.{k}` | `{_toml_value(spec.default)}` | {spec.unit} | "
-                        f"{spec.doc}{choices} |")
+            readers = "core" if name in CORE_KEYS else ", ".join(
+                sorted({c.name for c in physics.all_components() if name in c.uses}))
+            rows.append(f"| `{name}` | `{_toml_value(spec.default)}` | {spec.unit} | "
+                        f"{spec.doc}{choices} | {readers} |")
     return "\n".join(rows)

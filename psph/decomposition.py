@@ -17,7 +17,7 @@ import traceback
 import numba as nb
 import numpy as np
 
-from .particles import GHOST_WIDTH, STATE_WIDTH, Particles, unpack_state
+from .particles import Particles
 
 #: Work weights for load balancing: a boundary particle costs about a quarter of a granular
 #: one (it takes part in density and correction only).
@@ -72,33 +72,39 @@ def halo_masks(x: np.ndarray, lo: float, hi: float, width: float):
 
 
 @nb.njit(cache=True)
-def _pack_ghost(idx, x, v, s, rho, ed, buf):
+def _gather(idx, src, buf, col):
+    """buf[k, col:col + w] = src[idx[k]] for a 2-D field src of w columns."""
+    w = src.shape[1]
     for k in range(idx.shape[0]):
         i = idx[k]
-        buf[k, 0] = x[i, 0]
-        buf[k, 1] = x[i, 1]
-        buf[k, 2] = v[i, 0]
-        buf[k, 3] = v[i, 1]
-        buf[k, 4] = s[i, 0]
-        buf[k, 5] = s[i, 1]
-        buf[k, 6] = s[i, 2]
-        buf[k, 7] = rho[i]
-        buf[k, 8] = ed[i]
+        for c in range(w):
+            buf[k, col + c] = src[i, c]
 
 
 @nb.njit(cache=True)
-def _unpack_ghost(start, buf, x, v, s, rho, ed):
+def _scatter(start, buf, col, dst):
+    """dst[start + k] = buf[k, col:col + w] for a 2-D field dst of w columns."""
+    w = dst.shape[1]
     for k in range(buf.shape[0]):
-        i = start + k
-        x[i, 0] = buf[k, 0]
-        x[i, 1] = buf[k, 1]
-        v[i, 0] = buf[k, 2]
-        v[i, 1] = buf[k, 3]
-        s[i, 0] = buf[k, 4]
-        s[i, 1] = buf[k, 5]
-        s[i, 2] = buf[k, 6]
-        rho[i] = buf[k, 7]
-        ed[i] = buf[k, 8]
+        for c in range(w):
+            dst[start + k, c] = buf[k, col + c]
+
+
+def _as2d(a: np.ndarray) -> np.ndarray:
+    return a.reshape(a.shape[0], -1)
+
+
+def pack_fields(parts: Particles, lay, idx: np.ndarray, buf: np.ndarray) -> None:
+    """Pack the fields of layout ``lay`` (see :func:`psph.fields.layout`) of particles ``idx``
+    into the rows of ``buf``, without allocating."""
+    for name, col, _ in lay:
+        _gather(idx, _as2d(getattr(parts, name)), buf, col)
+
+
+def unpack_fields(parts: Particles, lay, start: int, buf: np.ndarray) -> None:
+    """Write the rows of ``buf`` packed by :func:`pack_fields` into slots from ``start`` on."""
+    for name, col, _ in lay:
+        _scatter(start, buf, col, _as2d(getattr(parts, name)))
 
 
 # ------------------------------------------------------------------------------ distributor
@@ -122,8 +128,9 @@ class Distributor:
         self.right = self.rank + 1 if self.rank < self.size - 1 else MPI.PROC_NULL
         self.imbalance = 1.0
         self._send_idx = (np.zeros(0, np.int64), np.zeros(0, np.int64))
-        self._send_buf = (np.zeros((0, GHOST_WIDTH)), np.zeros((0, GHOST_WIDTH)))
-        self._recv_buf = (np.zeros((0, GHOST_WIDTH)), np.zeros((0, GHOST_WIDTH)))
+        self._send_buf = (np.zeros((0, 0)), np.zeros((0, 0)))
+        self._recv_buf = (np.zeros((0, 0)), np.zeros((0, 0)))
+        self._recv_start = (0, 0)
         self._red = np.zeros(8)
         self._red_out = np.zeros(8)
 
@@ -193,13 +200,13 @@ class Distributor:
         sst = np.ascontiguousarray(parts.pack_state(order))
         rid = np.empty(nr, np.int64)
         rkd = np.empty(nr, np.int8)
-        rst = np.empty((nr, STATE_WIDTH))
+        w = parts.state_width
+        rst = np.empty((nr, w))
         self.comm.Alltoallv([sid, (scount, sdis), MPI.INT64_T], [rid, (rcount, rdis), MPI.INT64_T])
         self.comm.Alltoallv([skd, (scount, sdis), MPI.INT8_T], [rkd, (rcount, rdis), MPI.INT8_T])
-        w = STATE_WIDTH
         self.comm.Alltoallv([sst, (scount * w, sdis * w), MPI.DOUBLE],
                             [rst, (rcount * w, rdis * w), MPI.DOUBLE])
-        parts.set_owned(rid, rkd, rst)
+        parts.set_owned_packed(rid, rkd, rst)
 
     # ---- halo
     def build_halo(self, parts: Particles, width: float) -> None:
@@ -229,47 +236,53 @@ class Distributor:
         starts = (no, no + nrecv[0])
         reqs = []
         keep = []
+        rfl = [None, None]
         for side, (dst, src) in enumerate(((self.left, self.right), (self.right, self.left))):
             # side 0: send to left, receive from right into slot block 1; side 1 the reverse
             blk = 1 - side
             idx = sidx[side]
             sid = np.ascontiguousarray(parts.id[idx])
             skd = np.ascontiguousarray(parts.kind[idx])
-            sm = np.ascontiguousarray(parts.m[idx])
-            keep += [sid, skd, sm]
+            sfl = np.empty((len(idx), parts.build_width))
+            pack_fields(parts, parts.build_layout, idx, sfl)
+            rfl[blk] = np.empty((nrecv[blk], parts.build_width))
+            keep += [sid, skd, sfl]
             a, b = starts[blk], starts[blk] + nrecv[blk]
             reqs += [self.comm.Isend([sid, MPI.INT64_T], dest=dst, tag=10 + side),
                      self.comm.Isend([skd, MPI.INT8_T], dest=dst, tag=20 + side),
-                     self.comm.Isend([sm, MPI.DOUBLE], dest=dst, tag=30 + side),
+                     self.comm.Isend([sfl, MPI.DOUBLE], dest=dst, tag=30 + side),
                      self.comm.Irecv([parts.id[a:b], MPI.INT64_T], source=src, tag=10 + side),
                      self.comm.Irecv([parts.kind[a:b], MPI.INT8_T], source=src, tag=20 + side),
-                     self.comm.Irecv([parts.m[a:b], MPI.DOUBLE], source=src, tag=30 + side)]
+                     self.comm.Irecv([rfl[blk], MPI.DOUBLE], source=src, tag=30 + side)]
         MPI.Request.Waitall(reqs)
+        for blk in (0, 1):
+            unpack_fields(parts, parts.build_layout, starts[blk], rfl[blk])
         parts.n = total
         self._send_idx = sidx
-        self._send_buf = (np.empty((nsend[0], GHOST_WIDTH)), np.empty((nsend[1], GHOST_WIDTH)))
-        self._recv_buf = (np.empty((nrecv[0], GHOST_WIDTH)), np.empty((nrecv[1], GHOST_WIDTH)))
+        gw = parts.ghost_width
+        self._send_buf = (np.empty((nsend[0], gw)), np.empty((nsend[1], gw)))
+        self._recv_buf = (np.empty((nrecv[0], gw)), np.empty((nrecv[1], gw)))
         self._recv_start = starts
         self.refresh_halo(parts)
         # new ghosts start their displacement count where they are
         parts.xref[no:total] = parts.x[no:total]
 
     def refresh_halo(self, parts: Particles) -> None:
-        """Copy x, v, s and rho of the owners into the ghosts (one message each way per side)."""
+        """Copy the per-step ghost fields of the owners (x, v, rho and those the physics asks
+        for, :data:`psph.fields.FIELDS` with ``halo = "step"``) into the ghosts: one message
+        each way per side."""
         if self.size == 1:
             return
         MPI = self.MPI
         reqs = []
         for side, (dst, src) in enumerate(((self.left, self.right), (self.right, self.left))):
-            _pack_ghost(self._send_idx[side], parts.x, parts.v, parts.s, parts.rho,
-                        parts.ed, self._send_buf[side])
+            pack_fields(parts, parts.ghost_layout, self._send_idx[side], self._send_buf[side])
             blk = 1 - side
             reqs.append(self.comm.Isend([self._send_buf[side], MPI.DOUBLE], dest=dst, tag=40 + side))
             reqs.append(self.comm.Irecv([self._recv_buf[blk], MPI.DOUBLE], source=src, tag=40 + side))
         MPI.Request.Waitall(reqs)
         for blk in (0, 1):
-            _unpack_ghost(self._recv_start[blk], self._recv_buf[blk], parts.x, parts.v, parts.s,
-                          parts.rho, parts.ed)
+            unpack_fields(parts, parts.ghost_layout, self._recv_start[blk], self._recv_buf[blk])
 
     # ---- reductions
     def max2(self, a: float, b: float) -> tuple[float, float]:
@@ -313,9 +326,12 @@ class Distributor:
         return obj if self.size == 1 else self.comm.bcast(obj, root=root)
 
     def gather_owned(self, parts: Particles, fields=("id", "kind", "x", "v", "rho", "p", "s")):
-        """Gather owned fields on every rank (tests and small diagnostics only)."""
+        """Gather owned fields on every rank (tests and small diagnostics only); fields the
+        run does not hold are left out."""
         out = {}
         for f in fields:
+            if getattr(parts, f) is None:
+                continue
             a = getattr(parts, f)[: parts.n_owned]
             out[f] = a.copy() if self.size == 1 else np.concatenate(self.comm.allgather(a))
         return out

@@ -12,15 +12,15 @@ from .config import Config
 from .decomposition import Distributor
 from .diagnostics import Diagnostics, deposit_extent
 from .integrator import PHASES, Simulation
+from .fields import FIELDS
 from .io import Output, complete_snapshots
-from .particles import STATE_WIDTH
 
 
 def initial_share(cfg: Config, dist: Distributor):
     """This rank's block of the built scene (ownership is settled by the first migration)."""
     sc = scene_mod.build(cfg)
     blocks = np.array_split(np.arange(len(sc.ids)), dist.size)[dist.rank]
-    return sc.ids[blocks], sc.kind[blocks], sc.state[blocks]
+    return sc.ids[blocks], sc.kind[blocks], {k: v[blocks] for k, v in sc.values.items()}
 
 
 def compile_kernels(cfg: Config, dist: Distributor) -> None:
@@ -46,20 +46,12 @@ def compile_kernels(cfg: Config, dist: Distributor) -> None:
 
 
 def restart_share(snap: dict, dist: Distributor):
-    """This rank's block of a snapshot read by :func:`psph.io.read_snapshot`, packed."""
+    """This rank's block of a snapshot read by :func:`psph.io.read_snapshot`: ids, kinds and
+    the fields the registry marks ``restart`` (the rest follow their ``init_from``)."""
     rows = np.array_split(np.arange(len(snap["id"])), dist.size)[dist.rank]
-    state = np.zeros((len(rows), STATE_WIDTH))
-    state[:, 0:2] = snap["x"][rows]
-    state[:, 2:4] = snap["v"][rows]
-    state[:, 4:6] = snap["vp"][rows]
-    state[:, 6:9] = snap["s"][rows]
-    state[:, 9:11] = snap["x"][rows]
-    state[:, 11] = snap["m"][rows]
-    state[:, 12] = snap["rho"][rows]
-    state[:, 13] = snap["rhop"][rows]
-    if "ed" in snap:
-        state[:, 14] = snap["ed"][rows]
-    return snap["id"][rows], snap["kind"][rows], state
+    values = {k: snap[k][rows] for k, f in FIELDS.items()
+              if f.restart and k in snap and k not in ("id", "kind")}
+    return snap["id"][rows], snap["kind"][rows], values
 
 
 def fmt_seconds(s: float) -> str:

@@ -23,23 +23,17 @@ import numpy as np
 
 from . import __version__
 from .diagnostics import FIELDS as DIAG_FIELDS
+from .fields import FIELDS
 
-#: name -> (dtype, components, units, description, attribute of Particles)
-SNAPSHOT_FIELDS = {
-    "id": ("int64", 0, "-", "global particle id", "id"),
-    "kind": ("int8", 0, "-", "0 granular, 1 boundary", "kind"),
-    "rank": ("int32", 0, "-", "rank that owned the particle when written", None),
-    "x": ("float64", 2, "m", "position (x, y)", "x"),
-    "v": ("float64", 2, "m/s", "velocity (u, v)", "v"),
-    "rho": ("float64", 0, "kg/m^3", "summation density", "rho"),
-    "p": ("float64", 0, "Pa", "pressure P of (5)", "p"),
-    "s": ("float64", 3, "Pa", "stress deviator (xx, yy, xy)", "s"),
-    "m": ("float64", 0, "kg/m", "mass per unit thickness", "m"),
-    "vp": ("float64", 2, "m/s", "Verlet's older velocity level v^{n-1} (restart)", "vp"),
-    "rhop": ("float64", 0, "kg/m^3", "Verlet's older density level (restart)", "rhop"),
-    "ed": ("float64", 0, "-", "plastic volumetric strain of dilatancy (drucker_prager, psi > 0)",
-           "ed"),
-}
+#: Fields that a snapshot can hold (the registry's ``snapshot`` fields); a run writes those
+#: it holds (:func:`snapshot_fields`).
+SNAPSHOT_FIELDS = {k: f for k, f in FIELDS.items() if f.snapshot}
+
+
+def snapshot_fields(parts) -> list[str]:
+    """Names of the snapshot datasets of a run holding ``parts`` (``rank`` is derived)."""
+    return [k for k in SNAPSHOT_FIELDS if k == "rank" or parts.has(k)]
+
 
 #: Scalar components exposed to ParaView by the XDMF file: name -> (dataset, column or None)
 XDMF_SCALARS = {
@@ -109,13 +103,14 @@ class Output:
         g.attrs["tb"] = sim.tb
         g.attrs["step"] = sim.step_count
         g.attrs["dt"] = sim.dt
-        for key, (dtype, ncomp, units, doc, attr) in SNAPSHOT_FIELDS.items():
-            shape = (total,) if ncomp == 0 else (total, ncomp)
-            ds = g.create_dataset(key, shape=shape, dtype=dtype)
-            ds.attrs["units"] = units
-            ds.attrs["description"] = doc
+        for key in snapshot_fields(p):
+            f = FIELDS[key]
+            shape = (total,) if f.ncomp == 0 else (total, f.ncomp)
+            ds = g.create_dataset(key, shape=shape, dtype=f.dtype)
+            ds.attrs["units"] = f.unit
+            ds.attrs["description"] = f.doc
             if n:
-                data = np.full(n, dist.rank, np.int32) if attr is None else getattr(p, attr)[:n]
+                data = np.full(n, dist.rank, np.int32) if key == "rank" else getattr(p, key)[:n]
                 ds[off:off + n] = data
         self.f.flush()
         # only now is the snapshot marked whole: a run killed while writing it leaves a
@@ -176,6 +171,8 @@ def write_xdmf(h5path: str, f) -> str:
         loc = f"{base}:/snapshots/{name}"
         attrs = []
         for label, (ds, col) in XDMF_SCALARS.items():
+            if ds not in g:
+                continue
             num, prec = _NUMBER[str(g[ds].dtype)]
             if col is None:
                 item = (f'<DataItem Dimensions="{n}" NumberType="{num}" Precision="{prec}" '

@@ -11,8 +11,17 @@ All functions here are pure and compiled with numba; see docs/model.md, section 
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numba as nb
+
+class GradientKernel(IntEnum):
+    """Kernel of the gradients (``sph.gradient_kernel``): the paper's (14), or the derivative
+    of the interpolation kernel (13)."""
+
+    PAPER = 0
+    INTERPOLATION = 1
+
 
 #: a = 4 - 12/pi of (13).
 A_F = 4.0 - 12.0 / math.pi
@@ -83,8 +92,8 @@ def dw_f(r, h, cf):
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
-def dw(r, h, c, code):
-    """Radial derivative of the gradient kernel chosen by ``code``: 0 is (14), 1 is (13)."""
-    if code == 0:
+def dw(r, h, c, form):
+    """Radial derivative of the gradient kernel ``form`` (:class:`GradientKernel`)."""
+    if form == GradientKernel.PAPER:
         return dw_g(r, h, c)
     return dw_f(r, h, c)

@@ -1,13 +1,14 @@
 """SPH sums of one time step, as numba kernels over Verlet lists (docs/model.md, "Discrete").
 
-Passes, in order, over all particles held (owned and ghost):
+These are the discretisation's own passes; the stress models and boundary treatments of
+:mod:`psph.physics` add theirs between them.  In step order, over all particles held (owned
+and ghost):
 
 1. :func:`pair_pass` - for every list entry k = (i, j): fw[k] = W'(r_ij)/r_ij of the
    gradient kernel and, where needed, w[k] = W_f(r_ij) (0 beyond h), computed once per step,
    with the density: summation ((15) resolved) or the continuity equation (1);
 2. :func:`correction` - the inverse moment matrix M_i^-1 of the gradient kernel;
-3. :func:`stress` - S = m/rho, P from (5), the velocity gradient, the deviator (4)/(17),
-   relaxation (7), and the boundary particles' mirrored deviator;
+3. (the stress model's pass, which calls :func:`velocity_gradient`; the wall stress);
 4. :func:`acceleration` - momentum (18) as resolved, Monaghan viscosity, gravity, for the
    owned granular particles only.
 
@@ -18,27 +19,43 @@ order on any decomposition.  ``kind`` is 0 for granular, 1 for boundary particle
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 
 from .kernels import dw, w_f
-from .stress import (elastic_deviator, hypoplastic_deviator, maxwell_deviator, plastic_return,
-                     pressure, relax)
+
+
+class Momentum(NamedTuple):
+    """Constants of :func:`acceleration`: support h, whether the corrected gradient is used,
+    Monaghan's a_mu, Cs and e_r, and gravity's y component."""
+
+    h: float
+    corr: bool
+    alpha_visc: float
+    cs: float
+    eps_visc: float
+    grav: float
 
 
 @nb.njit(cache=True)
-def pair_pass(n, x, v, m, kind, offsets, nbr, h, cf, cg, gk, continuity, mirror, w, fw, rho,
-              drho, nnb):
+def pair_pass(n, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, fw, rho, drho, nnb):
     """Kernel values of every list entry, then the density, in one sweep.
 
-    For each entry k = (i, j) inside h: fw[k] = W'(r)/r of the gradient kernel ``gk`` and,
-    where a later sum needs it (summation density, or a boundary row with a granular j when
-    ``mirror``), w[k] = W_f(r); both are 0 beyond h.  Then either the continuity equation (1)
+    ``kp`` is the kernel's record (:class:`psph.physics.kernel.Params`).  For each entry
+    k = (i, j) inside h: fw[k] = W'(r)/r of the gradient kernel and, where a later sum needs
+    it (summation density, or a boundary row with a granular j when ``mirror``),
+    w[k] = W_f(r); both are 0 beyond h.  Then either the continuity equation (1)
     d rho_i/dt = sum_j m_j (u_i - u_j) . grad W_ij into ``drho`` (same uncorrected gradient
     kernel as the momentum equation, so pressure work matches the change of elastic energy),
     or summation density rho_i = sum_j m_j W_f(r_ij), self term first ((12)/(15) resolved)
-    into ``rho``.  ``nnb[i]`` counts the granular neighbours closer than h.
+    into ``rho``.  ``nnb[i]`` counts the granular neighbours closer than h.  ``drho`` (with
+    summation) and ``rho`` (with continuity) are not touched.
     """
+    h = kp.h
+    cf = kp.cf
+    cg = kp.cg
+    gk = kp.gradient
     w0 = w_f(0.0, h, cf)
     for i in range(n):
         acc = 0.0 if continuity else m[i] * w0
@@ -69,13 +86,6 @@ def pair_pass(n, x, v, m, kind, offsets, nbr, h, cf, cg, gk, continuity, mirror,
         else:
             rho[i] = acc
         nnb[i] = cnt
-
-
-@nb.njit(cache=True)
-def pressures(n, rho, rho0, b, ed, p):
-    """P_i from (5) for every particle."""
-    for i in range(n):
-        p[i] = pressure(rho[i], rho0, b, ed[i])
 
 
 @nb.njit(cache=True)
@@ -150,84 +160,21 @@ def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
 
 
 @nb.njit(cache=True)
-def stress(n, x, v, m, rho, kind, minv, offsets, nbr, w, fw, rho0, b, c0, eta, code,
-           lam_max, alpha, kc, n_i1, mirror, shear_modulus, alpha_psi, dt, vol, p, s, ed):
-    """S = m/rho and pressure (5) for every particle; for granular ones the deviator —
-    hypoplastic (4)/(17) when ``shear_modulus`` is 0, its Maxwell form when ``code`` is 3,
-    else the elastic trial of the Drucker-Prager model over ``dt`` — then relaxation (7), or
-    for Drucker-Prager the return of :func:`psph.stress.plastic_return`, whose dilatancy
-    raises ``ed`` and P.
-
-    ``s`` holds the previous step's deviator on entry and the new one on return.  Boundary
-    particles carry their own pressure and, with ``mirror``, the Shepard average of the
-    granular neighbours' deviators (so the wall resists shear as the material does);
-    otherwise s = 0 there.
-    """
-    for i in range(n):
-        vol[i] = m[i] / rho[i]
-        p[i] = pressure(rho[i], rho0, b, ed[i])
-    for i in range(n):
-        if kind[i] != 0:
-            continue
-        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
-        if shear_modulus > 0.0 and code != 3:
-            # Drucker-Prager: elastic trial, then the return with dilatancy
-            sxx, syy, sxy = elastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx, lyy,
-                                             shear_modulus, dt)
-            sxx, syy, sxy, dil = plastic_return(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1,
-                                                alpha_psi, shear_modulus, b)
-            if dil > 0.0:
-                ed[i] += dil
-                p[i] += b * dil
-        else:
-            # hypoplastic (4): the Maxwell form or the stationary one, then relaxation (7)
-            if code == 3:
-                sxx, syy, sxy = maxwell_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx,
-                                                 lyy, p[i], c0, eta, shear_modulus, dt)
-            else:
-                sxx, syy, sxy = hypoplastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lyy,
-                                                     0.5 * (lxy + lyx), p[i], c0, eta, code,
-                                                     lam_max)
-            sxx, syy, sxy = relax(sxx, syy, sxy, p[i], alpha, kc, eta, n_i1)
-        s[i, 0] = sxx
-        s[i, 1] = syy
-        s[i, 2] = sxy
-    for i in range(n):
-        if kind[i] == 0:
-            continue
-        wsum = 0.0
-        axx = 0.0
-        ayy = 0.0
-        axy = 0.0
-        if mirror:
-            for k in range(offsets[i], offsets[i + 1]):
-                j = nbr[k]
-                if kind[j] == 0 and w[k] != 0.0:
-                    wsum += w[k]
-                    axx += w[k] * s[j, 0]
-                    ayy += w[k] * s[j, 1]
-                    axy += w[k] * s[j, 2]
-        if wsum > 0.0:
-            s[i, 0] = axx / wsum
-            s[i, 1] = ayy / wsum
-            s[i, 2] = axy / wsum
-        else:
-            s[i, 0] = 0.0
-            s[i, 1] = 0.0
-            s[i, 2] = 0.0
-
-
-@nb.njit(cache=True)
-def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, h, corr,
-                 alpha_visc, cs, eps_visc, grav, acc):
+def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, mp, acc):
     """Momentum (18) as resolved: du_i/dt = sum_j S_j (sigma_i + sigma_j)/rho_i . G_ij
     - sum_j m_j Pi_ij G_ij + g, with G_ij = grad W_ij, or (M_i^-1 + M_j^-1)/2 grad W_ij
     with ``corr`` (both antisymmetric in i, j, so pair forces cancel).
 
     Pi_ij = -a_mu Cs mu_ij / rho_bar_ij, mu_ij = h u_ij.x_ij / (r^2 + e_r h^2), only on
     approach (u_ij.x_ij < 0).  Written for owned granular particles; others get zero.
+    ``mp`` is the :class:`Momentum` record.
     """
-    eh2 = eps_visc * h * h
+    h = mp.h
+    corr = mp.corr
+    alpha_visc = mp.alpha_visc
+    cs = mp.cs
+    grav = mp.grav
+    eh2 = mp.eps_visc * h * h
     for i in range(n_owned):
         if kind[i] != 0:
             acc[i, 0] = 0.0
@@ -272,23 +219,3 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
                 vy -= m[j] * pi * cgy
         acc[i, 0] = ax / rho[i] + vx
         acc[i, 1] = ay / rho[i] + vy + grav
-
-
-@nb.njit(cache=True)
-def side_wall_friction(n_owned, kind, v, rho, p, coef, dt, acc):
-    """Coulomb friction of a quasi-2-D channel's two side walls, averaged over its width W
-    (D20): a_i -= min(coef P_i / rho_i, |u_i| / (2 dt)) u_i / |u_i|, coef = 2 tan(delta_w) / W.
-
-    The walls' normal stress is taken as the pressure P (K_w = 1).  The cap lets the walls
-    stop a grain within one Verlet step (v^{n+1} = v^{n-1} + 2 dt a^n) but never reverse it;
-    a grain at rest feels no wall force.  Owned granular particles only; ``acc`` is updated.
-    """
-    for i in range(n_owned):
-        if kind[i] != 0:
-            continue
-        sp = math.sqrt(v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
-        if sp == 0.0:
-            continue
-        a = min(coef * max(p[i], 0.0) / rho[i], sp / (2.0 * dt))
-        acc[i, 0] -= a * v[i, 0] / sp
-        acc[i, 1] -= a * v[i, 1] / sp

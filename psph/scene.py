@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .config import Config
 from .kernels import kernel_constants, w_f
-from .particles import STATE_WIDTH
+
+if TYPE_CHECKING:
+    from .config import Config
 
 GRANULAR, BOUNDARY = 0, 1
 
@@ -28,15 +30,16 @@ class Scene:
     ----------
     ids, kind : ndarray
         Global ids (0..N-1, granular first) and kinds.
-    state : ndarray
-        Packed float state (N, STATE_WIDTH), see :mod:`psph.particles`.
+    values : dict
+        Initial fields by name (``x``, ``m``, ``rho``, ``s``; the others start from the
+        registry's rules, :meth:`psph.particles.Particles.set_owned`).
     mass : float
         Particle mass per unit thickness, kg/m.
     """
 
     ids: np.ndarray
     kind: np.ndarray
-    state: np.ndarray
+    values: dict
     mass: float
 
     @property
@@ -77,6 +80,13 @@ def side_wall_rows(height: float, d: float) -> int:
     return round(1.2 * height / d) + 1
 
 
+def initial_k0(cfg: Config) -> float:
+    """k0 of the initial stress: ``material.k0`` for a stress model that holds a static
+    shear stress, else 1 (an isotropic start; a stationary deviator holds no static shear)."""
+    from .physics import model_class
+    return cfg.material.k0 if model_class(cfg).holds_shear else 1.0
+
+
 def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
     """Vertical geostatic stress q = -sigma_yy = rho0 g (H0 - y), Pa.
 
@@ -92,12 +102,12 @@ def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
 def initial_density(cfg: Config, pos: np.ndarray) -> np.ndarray:
     """Initial density giving the column's geostatic pressure through (5).
 
-    sigma_yy = -q, sigma_xx = -k0 q (q of :func:`overburden`), so the in-plane pressure is
-    P0 = q (1 + k0)/2 and rho = rho0 (1 + P0/B).  Used by the continuity equation;
-    summation density ignores it.
+    sigma_yy = -q, sigma_xx = -k0 q (q of :func:`overburden`, k0 of :func:`initial_k0`), so
+    the in-plane pressure is P0 = q (1 + k0)/2 and rho = rho0 (1 + P0/B).  Used by the
+    continuity equation; summation density ignores it.
     """
     b = cfg.rho0 * cfg.sph.cs ** 2
-    p0 = 0.5 * (1.0 + cfg.material.k0) * overburden(cfg, pos)
+    p0 = 0.5 * (1.0 + initial_k0(cfg)) * overburden(cfg, pos)
     return cfg.rho0 * (1.0 + p0 / b)
 
 
@@ -107,7 +117,7 @@ def initial_deviator(cfg: Config, pos: np.ndarray) -> np.ndarray:
     s_xx = -s_yy = q (1 - k0)/2, s_xy = 0; zero for the isotropic k0 = 1.
     """
     out = np.zeros((len(pos), 3))
-    half = 0.5 * (1.0 - cfg.material.k0) * overburden(cfg, pos)
+    half = 0.5 * (1.0 - initial_k0(cfg)) * overburden(cfg, pos)
     out[:, 0] = half
     out[:, 1] = -half
     return out
@@ -158,13 +168,9 @@ def build(cfg: Config) -> Scene:
 
     pos = np.concatenate([col, bnd])
     n = pos.shape[0]
-    state = np.zeros((n, STATE_WIDTH))
-    state[:, 0:2] = pos
-    state[:len(col), 6:9] = initial_deviator(cfg, col)
-    state[:, 9:11] = pos
-    state[:, 11] = mass
-    state[:, 12] = initial_density(cfg, pos)
-    state[:, 13] = state[:, 12]
+    s = np.zeros((n, 3))
+    s[:len(col)] = initial_deviator(cfg, col)
+    values = {"x": pos, "m": np.full(n, mass), "rho": initial_density(cfg, pos), "s": s}
     kind = np.concatenate([np.full(len(col), GRANULAR, np.int8),
                            np.full(len(bnd), BOUNDARY, np.int8)])
-    return Scene(ids=np.arange(n, dtype=np.int64), kind=kind, state=state, mass=mass)
+    return Scene(ids=np.arange(n, dtype=np.int64), kind=kind, values=values, mass=mass)

@@ -45,7 +45,7 @@ VARIANTS = [
 def collapse(overrides, tb_end=3.5):
     cfg = load(None, ["sph.d=2e-3", "sph.cs=20.0", *overrides])
     sc = scene.build(cfg)
-    sim = Simulation(cfg, Distributor(), sc.ids, sc.kind, sc.state)
+    sim = Simulation(cfg, Distributor(), sc.ids, sc.kind, sc.values)
     p = sim.parts
     top = 0.0
     while sim.tb < tb_end and np.isfinite(sim.vmax):
@@ -62,7 +62,7 @@ def run(overrides, steps):
     cfg = load(None, ["sph.d=2e-3", "sph.cs=20.0", "scene.walls=[\"left\", \"right\", \"floor\"]",
                       *overrides])
     sc = scene.build(cfg)
-    sim = Simulation(cfg, Distributor(), sc.ids, sc.kind, sc.state)
+    sim = Simulation(cfg, Distributor(), sc.ids, sc.kind, sc.values)
     p = sim.parts
     g = p.kind[: p.n_owned] == 0
     top0 = p.x[: p.n_owned][g, 1].max()
@@ -77,7 +77,7 @@ def run(overrides, steps):
     y = p.x[: p.n_owned][g, 1]
     # the top surface: the 95th percentile of y among particles of the top rows
     top = np.percentile(y, 99)
-    return vmax, (np.percentile(sc.state[sc.kind == 0, 1], 99) - top) / cfg.scene.height, \
+    return vmax, (np.percentile(sc.values["x"][sc.kind == 0, 1], 99) - top) / cfg.scene.height, \
         bool(y.min() < 0), sim.tb
 
 

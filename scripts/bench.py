@@ -2,6 +2,12 @@
 
 Usage: .venv/bin/python scripts/bench.py [--sizes 1e4 1e5] [--repeats 5] [--steps 200]
        mpirun -n 2 .venv/bin/python scripts/bench.py ...   (strips; rank 0 reports)
+       .venv/bin/python scripts/bench.py --against WORKTREE [--sizes ...] [--repeats 5]
+
+With ``--against``, another checkout of psph (a git worktree of an older commit, say) is
+timed in the same invocation: for each size, ``--repeats`` rounds each run this tree's and
+that tree's benchmark once, one after the other in fresh processes (each with its own
+warm-up), and the ratio of the medians (this / that) is printed.
 
 For each size N (granular particles, the paper's column at h = 1.1 d, its d chosen to give
 N), the step loop is timed over ``--steps`` steps, ``--repeats`` times after a warm-up; the
@@ -12,7 +18,9 @@ import json
 import math
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -30,6 +38,40 @@ def d_for(n, L0=0.1, H0=0.05):
     return math.sqrt(L0 * H0 / (n * math.sqrt(3) / 2))
 
 
+def one_run(root, n, args):
+    """Median particle-steps/s of one fresh process of ``root``'s bench at size ``n``."""
+    with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
+        cmd = [sys.executable, os.path.join(root, "scripts", "bench.py"), "--sizes", str(n),
+               "--repeats", "1", "--steps", str(args.steps), "--cs", str(args.cs),
+               "--json", tmp.name]
+        for o in args.overrides:
+            cmd += ["--set", o]
+        env = dict(os.environ, PYTHONPATH=root)
+        subprocess.run(cmd, env=env, check=True, capture_output=True)
+        with open(tmp.name) as fh:
+            return json.load(fh)[0]["median_particle_steps_per_s"]
+
+
+def compare(args):
+    """Interleaved runs of this tree and ``args.against``; print medians and their ratio."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    there = os.path.abspath(args.against)
+    out = []
+    for n in args.sizes:
+        new, old = [], []
+        for _ in range(args.repeats):
+            new.append(one_run(here, n, args))
+            old.append(one_run(there, n, args))
+        mn, mo = statistics.median(new), statistics.median(old)
+        out.append({"n": n, "this": new, "that": old, "ratio": mn / mo})
+        print(f"N = {n:.0e}: this tree median {mn:.3g} particle-steps/s "
+              f"({', '.join(f'{r:.3g}' for r in new)}); {there}: median {mo:.3g} "
+              f"({', '.join(f'{r:.3g}' for r in old)}); ratio {mn / mo:.3f}", flush=True)
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(out, fh, indent=1)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", type=float, nargs="+", default=[1e4, 1e5])
@@ -38,14 +80,18 @@ def main():
     ap.add_argument("--cs", type=float, default=30.0)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--json", help="write results here (rank 0)")
+    ap.add_argument("--against", metavar="WORKTREE",
+                    help="another psph checkout to time in the same invocation (one rank)")
     args = ap.parse_args()
+    if args.against:
+        return compare(args)
     dist = Distributor()
     results = []
     for n in args.sizes:
         d = d_for(n)
         cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", *args.overrides])
-        ids, kind, state = initial_share(cfg, dist)
-        sim = Simulation(cfg, dist, ids, kind, state)
+        ids, kind, values = initial_share(cfg, dist)
+        sim = Simulation(cfg, dist, ids, kind, values)
         for _ in range(20):                      # compile and settle
             sim.step()
         ntot = dist.allsum_int(sim.parts.n_owned)

@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from psph.config import SCHEMA, ConfigError, describe_schema, load
+from psph.config import SCHEMA, ConfigError, describe_schema, load, unused_keys
 
 RUN_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "run")
 
@@ -71,8 +71,6 @@ def test_schema_table_lists_every_key():
 
 @pytest.mark.parametrize("overrides, words", [
     (["material.model=\"drucker_prager\"", "material.psi_deg=30"], "must not exceed"),
-    (["material.psi_deg=5"], "dilatancy needs"),
-    (["material.k0=0.5"], "anisotropic initial stress"),
     (["material.model=\"drucker_prager\"", "material.k0=1.5"], "(0, 1]"),
 ])
 def test_dilatancy_and_k0_checks(overrides, words):
@@ -81,12 +79,45 @@ def test_dilatancy_and_k0_checks(overrides, words):
     assert words in str(exc.value) and "\n" not in str(exc.value)
 
 
-def test_side_wall_friction_needs_a_channel():
-    from psph.config import ConfigError, load
-    with pytest.raises(ConfigError, match="channel_width"):
-        load(None, ["scene.side_wall_friction_deg=20"])
-    cfg = load(None, ["scene.channel_width=0.1", "scene.side_wall_friction_deg=20"])
-    assert cfg.scene.channel_width == 0.1
+@pytest.mark.parametrize("overrides, unused, reader", [
+    # keys of another model than the chosen one: one warning line each, naming the readers
+    (["material.model=\"drucker_prager\"", "material.c0=0.2"], ["material.c0"],
+     "hypoplastic (stationary)"),
+    (["material.psi_deg=5"], ["material.psi_deg"], "drucker_prager"),
+    (["material.k0=0.5"], ["material.k0"], "hypoplastic (maxwell)"),
+    (["material.deviator=\"maxwell\"", "material.visc_cap=1.0"], ["material.visc_cap"],
+     "hypoplastic (stationary)"),
+    (["material.model=\"drucker_prager\"", "material.deviator=\"paper\"",
+      "material.visc_cap=1.0"], ["material.deviator", "material.visc_cap"], "hypoplastic"),
+    (["sph.density=\"summation\"", "sph.density_floor=false"], ["sph.density_floor"],
+     "continuity density"),
+    (["scene.side_wall_friction_deg=20"], ["scene.side_wall_friction_deg"],
+     "side-wall friction"),
+])
+def test_keys_the_chosen_components_do_not_use_are_reported(overrides, unused, reader):
+    cfg = load(None, overrides)
+    lines = unused_keys(cfg)
+    assert len(lines) == len(unused)
+    for line, key in zip(lines, unused):
+        assert line.startswith("psph: warning: " + key) and "\n" not in line
+        assert reader in line
+
+
+def test_keys_the_chosen_components_use_are_not_reported():
+    cfg = load(None, ["material.model=\"drucker_prager\"", "material.psi_deg=5",
+                      "material.k0=0.7", "material.phi_deg=30", "sph.d=2e-3",
+                      "scene.channel_width=0.1", "scene.side_wall_friction_deg=20"])
+    assert unused_keys(cfg) == []
+    # keys from a defaults layer (the built-in scene) are not the user's: never reported
+    cfg = load(None, [], data={"material": {"deviator": "maxwell", "visc_cap": 2.0}})
+    assert unused_keys(cfg) == []
+
+
+def test_every_key_is_read_by_the_core_or_a_component():
+    from psph import physics
+    from psph.config import CORE_KEYS
+    readers = set(CORE_KEYS).union(*(c.uses for c in physics.all_components()))
+    assert readers == {f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys}
 
 
 @pytest.mark.parametrize("name", sorted(os.listdir(RUN_DIR)))

@@ -17,7 +17,7 @@ def test_model_page_names_functions_that_exist():
     import re
     with open(os.path.join(ROOT, "docs", "model.md")) as fh:
         text = fh.read()
-    names = set(re.findall(r"`(kernels|operators|stress|integrator|diagnostics)\.(\w+)`", text))
+    names = set(re.findall(r"`(kernels|operators|integrator|diagnostics|physics\.\w+)\.(\w+)`", text))
     names |= {("scene", f) for f in ("build", "initial_density", "lattice_kernel_sum")}
     assert len(names) > 15
     for mod, fn in names:

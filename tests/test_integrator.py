@@ -10,7 +10,7 @@ from conftest import serial_dist
 
 def make_sim(cfg):
     sc = scene.build(cfg)
-    return Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.state)
+    return Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.values)
 
 
 def granular(sim, name):
@@ -79,9 +79,9 @@ def test_dilatancy_expands_the_sheared_material(small_cfg):
         for _ in range(1500):
             sim.step()
         vol[psi] = (granular(sim, "m") / granular(sim, "rho")).sum()
-        ed[psi] = granular(sim, "ed")
+        ed[psi] = granular(sim, "ed") if sim.parts.has("ed") else None
         assert np.isfinite(granular(sim, "x")).all()
-    assert np.all(ed[0.0] == 0.0)
+    assert ed[0.0] is None                      # without dilatancy e_d is not even held
     assert ed[15.0].min() >= 0.0 and ed[15.0].max() > 1e-3
     assert vol[15.0] > vol[0.0] * 1.001
 
@@ -102,18 +102,6 @@ def test_wall_faces_are_impermeable(small_cfg):
     assert sim.wall_hits > 0
     assert x[:, 1].min() >= 0.0 and x[:, 0].min() >= 0.0 and x[:, 0].max() <= cfg.scene.length
     assert np.isfinite(granular(sim, "v")).all()
-
-
-def test_wall_faces_follow_the_scene(small_cfg):
-    from psph.integrator import wall_faces
-    cfg = small_cfg("scene.walls=[\"floor\"]")
-    lo, hi, left, right, top = wall_faces(cfg)
-    assert lo == 0.0 and hi == pytest.approx(cfg.floor_length)
-    assert left == -np.inf and right == np.inf
-    cfg = small_cfg()
-    lo, hi, left, right, top = wall_faces(cfg)
-    assert lo == pytest.approx(-cfg.scene.wall_layers * cfg.sph.d) and left == 0.0
-    assert right == np.inf and top >= 1.2 * cfg.scene.height
 
 
 def test_side_walls_shorten_the_runout(small_cfg):

@@ -121,7 +121,10 @@ def test_xdmf_points_at_datasets_of_matching_shape(serial_run):
             assert grid.find("Topology").get("TopologyType") == "Polyvertex"
             float(grid.find("Time").get("Value"))
             items = grid.findall(".//DataItem[@Format='HDF']")
-            assert len(items) == 12
+            names = {a.get("Name") for a in grid.findall("Attribute")}
+            # the default scene's Maxwell model holds no dilatancy strain: nothing points at it
+            assert names == {"id", "kind", "rank", "rho", "p", "vx", "vy", "sxx", "syy", "sxy"}
+            assert len(items) == 1 + len(names)
             for item in items:
                 fname, dset = item.text.strip().split(":")
                 assert fname == os.path.basename(serial_run)
@@ -180,3 +183,20 @@ def test_sigkill_leaves_a_readable_file(tmp_path, ranks, wait_for, extra):
         diag = read_diagnostics(f)
         assert {len(v) for v in diag.values()} == {records} and records >= len(names)
         assert np.all(np.diff(diag["step"]) > 0)
+
+
+@pytest.mark.parametrize("psi, has_ed", [(0.0, False), (10.0, True)])
+def test_snapshots_hold_only_the_fields_the_physics_needs(tmp_path, psi, has_ed):
+    # Drucker-Prager without dilatancy needs no e_d: it is not written (nor held, nor sent:
+    # tests/test_particles.py, tests/test_mpi_decomposition.py)
+    out = tmp_path / "dp.h5"
+    r = psph(*SCENE, "--set", "material.model=\"drucker_prager\"", "--set",
+             f"material.psi_deg={psi}", "--set", "time.tb_end=0.1", "--output", str(out))
+    assert r.returncode == 0, r.stderr
+    with h5py.File(out, "r") as f:
+        for name in f["snapshots"]:
+            g = f["snapshots"][name]
+            assert ("ed" in g) == has_ed
+            assert {"id", "kind", "rank", "x", "v", "vp", "rho", "rhop", "p", "s", "m"} <= set(g)
+    with open(str(out).replace(".h5", ".xdmf")) as fh:
+        assert ('Name="ed"' in fh.read()) == has_ed

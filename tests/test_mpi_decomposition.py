@@ -30,12 +30,12 @@ def runs():
     from mpi4py import MPI
     cfg = collapse_cfg()
     dist = Distributor(MPI.COMM_WORLD)
-    ids, kind, state = initial_share(cfg, dist)
-    par = Simulation(cfg, dist, ids, kind, state)
+    ids, kind, values = initial_share(cfg, dist)
+    par = Simulation(cfg, dist, ids, kind, values)
     for _ in range(STEPS):
         par.step()
     sc = scene.build(cfg)
-    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.state)
+    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.values)
     for _ in range(STEPS):
         ser.step()
     return cfg, dist, par, ser, sc
@@ -67,7 +67,7 @@ def test_drucker_prager_with_dilatancy_is_decomposition_independent():
     dist = Distributor(MPI.COMM_WORLD)
     par = Simulation(cfg, dist, *initial_share(cfg, dist))
     sc = scene.build(cfg)
-    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.state)
+    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.values)
     for _ in range(STEPS // 2):
         par.step()
         ser.step()
@@ -86,7 +86,7 @@ def test_seams_conserve_mass_count_and_ids(runs):
     a = by_id(dist, par.parts)
     assert len(a["id"]) == len(sc.ids)
     np.testing.assert_array_equal(a["id"], sc.ids)          # none lost, none duplicated
-    assert a["m"].sum() == pytest.approx(sc.state[:, 11].sum(), rel=0, abs=0)
+    assert a["m"].sum() == pytest.approx(sc.values["m"].sum(), rel=0, abs=0)
     lo, hi = dist.bounds
     x = par.parts.owned("x")[:, 0]
     # every owned particle lies in (or within half a skin of) its strip
@@ -98,8 +98,8 @@ def test_migration_over_several_strips():
     from mpi4py import MPI
     cfg = collapse_cfg()
     dist = Distributor(MPI.COMM_WORLD)
-    ids, kind, state = initial_share(cfg, dist)
-    sim = Simulation(cfg, dist, ids, kind, state)
+    ids, kind, values = initial_share(cfg, dist)
+    sim = Simulation(cfg, dist, ids, kind, values)
     p = sim.parts
     # send every owned particle to a random place anywhere in the domain
     rng = np.random.default_rng(dist.rank)
@@ -118,8 +118,8 @@ def test_empty_rank_is_fine():
     from mpi4py import MPI
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "parallel.rebalance_threshold=1e9"])
     dist = Distributor(MPI.COMM_WORLD)
-    ids, kind, state = initial_share(cfg, dist)
-    sim = Simulation(cfg, dist, ids, kind, state)
+    ids, kind, values = initial_share(cfg, dist)
+    sim = Simulation(cfg, dist, ids, kind, values)
     dist.edges = np.full(dist.size - 1, 10.0) + np.arange(dist.size - 1)   # everything on rank 0
     sim._rebuild()
     for _ in range(20):
@@ -127,3 +127,22 @@ def test_empty_rank_is_fine():
     n = sim.parts.n_owned
     assert (n > 0) == (dist.rank == 0)
     assert np.isfinite(sim.parts.owned("x")).all()
+
+
+@pytest.mark.mpi(min_size=2)
+@pytest.mark.parametrize("psi, width", [(0.0, 8), (10.0, 9)])
+def test_halo_messages_carry_only_the_fields_the_physics_needs(psi, width):
+    # x(2) v(2) rho(1) s(3) each step; the dilatancy strain e_d only where psi > 0
+    from mpi4py import MPI
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "material.model=\"drucker_prager\"",
+                      f"material.psi_deg={psi}"])
+    dist = Distributor(MPI.COMM_WORLD)
+    sim = Simulation(cfg, dist, *initial_share(cfg, dist))
+    for _ in range(5):
+        sim.step()
+    assert sim.parts.ghost_width == width
+    assert sim.parts.has("ed") == (psi > 0)
+    sent = [b.shape for b in dist._send_buf if b.shape[0]]
+    assert sent and all(shape[1] == width for shape in sent)
+    assert sum(b.nbytes for b in dist._send_buf) == \
+        8 * width * sum(len(i) for i in dist._send_idx)

@@ -5,6 +5,7 @@ import pytest
 from psph import operators as ops
 from psph.kernels import dw_f, dw_g, kernel_constants
 from psph.neighbours import NeighbourList
+from psph.physics.kernel import Params as KernelParams
 from psph.scene import lattice_kernel_sum
 
 from conftest import lattice_cloud
@@ -25,8 +26,8 @@ def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1, v=None, ki
     v = np.zeros((n, 2)) if v is None else v
     kind = np.zeros(n, np.int8) if kind is None else kind
     nl.drho, nl.nnb = np.zeros(n), np.zeros(n, np.int64)
-    ops.pair_pass(n, x, v, m, kind, nl.offsets, nl.nbr, h, cf, cg, gk, True, False, nl.w, nl.fw,
-                  np.zeros(n), nl.drho, nl.nnb)
+    ops.pair_pass(n, x, v, m, kind, nl.offsets, nl.nbr, KernelParams(h, cf, cg, gk), True,
+                  False, nl.w, nl.fw, np.zeros(n), nl.drho, nl.nnb)
     return h, cf, cg, m, nl
 
 
@@ -97,8 +98,8 @@ def test_pair_forces_sum_to_zero(corr, gk):
     minv = np.zeros((n, 3))
     ops.correction(n, x, m, rho, nl.offsets, nl.nbr, nl.fw, corr, minv)
     acc = np.zeros((n, 2))
-    ops.acceleration(n, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr, nl.fw, h,
-                     corr, 0.5, 20.0, 0.001, -9.81, acc)
+    ops.acceleration(n, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr, nl.fw,
+                     ops.Momentum(h, corr, 0.5, 20.0, 0.001, -9.81), acc)
     total = (m[:, None] * acc).sum(axis=0)
     scale = np.abs(m[:, None] * acc).sum()
     np.testing.assert_allclose(total, [0.0, -9.81 * m.sum()], atol=1e-13 * scale)
@@ -112,8 +113,8 @@ def two_particles(r, v_rel=0.0, rho=1.01):
     p = np.maximum(rhoa / RHO0 - 1.0, 0.0) * 400.0
     acc = np.zeros((2, 2))
     ops.acceleration(2, x, v, m, rhoa, m / rhoa, p, np.zeros((2, 3)), np.zeros(2, np.int8),
-                     np.zeros((2, 3)), nl.offsets, nl.nbr, nl.fw, h, False, 0.1, 20.0, 0.001,
-                     0.0, acc)
+                     np.zeros((2, 3)), nl.offsets, nl.nbr, nl.fw,
+                     ops.Momentum(h, False, 0.1, 20.0, 0.001, 0.0), acc)
     return acc
 
 
@@ -136,8 +137,8 @@ def test_density_summation_is_rho0_on_the_lattice():
     h, cf, cg, m, nl = setup(x)
     rho = np.zeros(n)
     nnb = np.zeros(n, np.int64)
-    ops.pair_pass(n, x, np.zeros((n, 2)), m, np.zeros(n, np.int8), nl.offsets, nl.nbr, h, cf,
-                  cg, 1, False, False, nl.w, nl.fw, rho, np.zeros(n), nnb)
+    ops.pair_pass(n, x, np.zeros((n, 2)), m, np.zeros(n, np.int8), nl.offsets, nl.nbr,
+                  KernelParams(h, cf, cg, 1), False, False, nl.w, nl.fw, rho, np.zeros(0), nnb)
     inner = interior(x, 1.5 * h)
     np.testing.assert_allclose(rho[inner], RHO0, rtol=1e-13)
     assert np.all(nnb[inner] == 6)
@@ -154,21 +155,3 @@ def test_continuity_rate_of_uniform_compression():
     mm = lattice_moment(h, cg, m[0], "hex", 1)
     inner = interior(x, 1.5 * h)
     np.testing.assert_allclose(drho[inner], RHO0 * mm * 2 * k, rtol=1e-12)
-
-
-def test_side_wall_friction_opposes_motion_and_never_reverses_it():
-    # D20: a_f = -min(2 tan(delta_w) P / (rho W), |u| / (2 dt)) u / |u|
-    from psph.operators import side_wall_friction
-    kind = np.array([0, 0, 0, 1], np.int8)
-    v = np.array([[3.0, 4.0], [1e-4, 0.0], [0.0, 0.0], [1.0, 0.0]])
-    rho = np.full(4, 1700.0)
-    p = np.full(4, 500.0)
-    acc = np.zeros((4, 2))
-    coef, dt = 2.0 * np.tan(np.radians(20.0)) / 0.05, 1e-4
-    side_wall_friction(4, kind, v, rho, p, coef, dt, acc)
-    a0 = coef * 500.0 / 1700.0
-    np.testing.assert_allclose(acc[0], [-0.6 * a0, -0.8 * a0], rtol=1e-12)
-    # a slow grain is stopped, not thrown back: v^{n-1} + 2 dt a >= 0 along its motion
-    assert acc[1, 0] == pytest.approx(-1e-4 / (2 * dt))
-    assert 1e-4 + 2 * dt * acc[1, 0] == pytest.approx(0.0, abs=1e-15)
-    assert np.all(acc[2:] == 0.0)                  # at rest, or a boundary particle

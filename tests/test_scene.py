@@ -9,7 +9,7 @@ from psph import scene
 def test_column_and_walls(small_cfg, lattice):
     cfg = small_cfg(f"scene.lattice=\"{lattice}\"", "scene.walls=[\"left\", \"right\", \"floor\"]")
     sc = scene.build(cfg)
-    x = sc.state[:, 0:2]
+    x = sc.values["x"]
     g = sc.kind == scene.GRANULAR
     d = cfg.sph.d
     assert np.all(x[g, 0] > 0) and np.all(x[g, 0] < cfg.scene.length)
@@ -24,7 +24,7 @@ def test_column_and_walls(small_cfg, lattice):
 def test_geostatic_density(small_cfg):
     cfg = small_cfg()
     sc = scene.build(cfg)
-    x, rho = sc.state[:, 0:2], sc.state[:, 12]
+    x, rho = sc.values["x"], sc.values["rho"]
     g = sc.kind == scene.GRANULAR
     b = cfg.rho0 * cfg.sph.cs ** 2
     p = b * (rho / cfg.rho0 - 1)
@@ -40,7 +40,7 @@ def test_k0_initial_stress(small_cfg):
     cfg = small_cfg("material.model=\"drucker_prager\"", f"material.k0={k0}")
     sc = scene.build(cfg)
     g = sc.kind == scene.GRANULAR
-    x, rho, s = sc.state[g, 0:2], sc.state[g, 12], sc.state[g, 6:9]
+    x, rho, s = sc.values["x"][g], sc.values["rho"][g], sc.values["s"][g]
     q = cfg.rho0 * cfg.scene.g * (cfg.scene.height - x[:, 1])
     p = cfg.rho0 * cfg.sph.cs ** 2 * (rho / cfg.rho0 - 1)
     np.testing.assert_allclose(p, 0.5 * (1 + k0) * q, rtol=1e-9)

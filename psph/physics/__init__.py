@@ -1,0 +1,97 @@
+"""The physics layer: every stress model, density treatment, kernel and boundary treatment is
+one component module (:mod:`psph.physics.component`), and the registries below are the only
+place that lists them.  :class:`Physics` builds the components a configuration chooses.
+
+Adding a stress model is one new module here and one line in :data:`STRESS_MODELS`
+(docs/architecture.md).
+"""
+from __future__ import annotations
+
+from ..keys import Key
+from . import density, drucker_prager, hypoplastic, kernel, maxwell, side_walls, wall_faces
+from . import wall_stress
+from .component import Component, StressModel
+
+#: material.model -> the stress-model components of that name; the first whose ``accepts``
+#: holds for the configuration is built.
+STRESS_MODELS: dict[str, tuple[type[StressModel], ...]] = {
+    "hypoplastic": (hypoplastic.Stationary, maxwell.Maxwell),
+    "drucker_prager": (drucker_prager.DruckerPrager,),
+}
+
+#: sph.density -> density treatment.
+DENSITIES = {"continuity": density.Continuity, "summation": density.Summation}
+
+#: scene.wall_stress -> stress of the boundary particles.
+WALL_STRESSES = {"mirror": wall_stress.Mirror, "pressure": wall_stress.PressureOnly}
+
+#: Body forces, each built when its ``accepts`` holds, applied after the momentum equation.
+BODY_FORCES: tuple[type[Component], ...] = (side_walls.SideWalls,)
+
+#: Components every run has.
+ALWAYS: tuple[type[Component], ...] = (kernel.CombinedKernel, wall_faces.WallFaces)
+
+
+def all_components() -> list[type[Component]]:
+    """Every registered component class."""
+    out = [c for group in STRESS_MODELS.values() for c in group]
+    out += list(DENSITIES.values()) + list(WALL_STRESSES.values())
+    return out + list(BODY_FORCES) + list(ALWAYS)
+
+
+def declared_keys() -> dict[str, Key]:
+    """``"section.key" -> Key`` declared by the components (each key once)."""
+    keys: dict[str, Key] = {}
+    for comp in all_components():
+        for name, key in comp.KEYS.items():
+            if keys.setdefault(name, key) is not key:
+                raise RuntimeError(f"{name} is declared twice ({comp.__name__})")
+    return keys
+
+
+def chosen(cfg) -> list[type[Component]]:
+    """The component classes that configuration ``cfg`` chooses, in step order."""
+    model = next(c for c in STRESS_MODELS[cfg.material.model] if c.accepts(cfg))
+    out = [ALWAYS[0], DENSITIES[cfg.sph.density], model, WALL_STRESSES[cfg.scene.wall_stress]]
+    return out + [c for c in BODY_FORCES if c.accepts(cfg)] + list(ALWAYS[1:])
+
+
+def model_class(cfg) -> type[StressModel]:
+    """The stress-model component that ``cfg`` chooses."""
+    return next(c for c in STRESS_MODELS[cfg.material.model] if c.accepts(cfg))
+
+
+class Physics:
+    """The components of one run, built from its configuration.
+
+    Attributes
+    ----------
+    kernel, density, model, wall_stress, faces : Component
+        The kernel, the density treatment, the stress model, the boundary particles' stress
+        and the wall faces.
+    body_forces : list of Component
+        Extra accelerations (side-wall friction), in order.
+    """
+
+    def __init__(self, cfg):
+        kern, dens, model, wall, *rest = chosen(cfg)
+        self.kernel = kern(cfg)
+        self.density = dens(cfg)
+        self.model = model(cfg)
+        self.wall_stress = wall(cfg)
+        self.body_forces = [c(cfg) for c in rest[:-1]]
+        self.faces = rest[-1](cfg)
+
+    @property
+    def components(self) -> list[Component]:
+        """Every component of the run, in step order."""
+        return [self.kernel, self.density, self.model, self.wall_stress, *self.body_forces,
+                self.faces]
+
+    def fields(self) -> tuple[str, ...]:
+        """Per-particle fields the components need beyond the core ones."""
+        return tuple(f for c in self.components for f in c.needs())
+
+    def wave_speed(self) -> float:
+        """Fastest signal speed of the run (the CFL condition's c)."""
+        return max(c.wave_speed() for c in self.components)

@@ -1,0 +1,105 @@
+"""What a physics component declares: its name, its configuration keys and their checks, the
+keys it reads, the per-particle fields it needs, its parameters as one numba-friendly record,
+its wave speed for the time step, and its passes (docs/architecture.md)."""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from ..keys import ConfigError, Key
+
+
+class Component:
+    """Base of every physics component (stress model, density treatment, kernel, boundary).
+
+    Class attributes
+    ----------------
+    name : str
+        How messages and docs name it.
+    KEYS : dict
+        ``"section.key" -> Key`` that this component declares (added to the schema).  Keys
+        shared by several components are declared once, in one module, and listed in each
+        user's ``uses``.
+    uses : tuple of str
+        Every ``"section.key"`` it reads; a key given explicitly that no chosen component
+        uses is reported before the run (:func:`psph.config.unused_keys`).
+    fields : tuple of str
+        Per-particle fields it needs beyond :data:`psph.fields.CORE`.
+
+    Parameters
+    ----------
+    cfg : Config
+        Resolved configuration; ``self.prm`` is built from it by :meth:`params`.
+    """
+
+    name = ""
+    KEYS: dict[str, Key] = {}
+    uses: tuple[str, ...] = ()
+    fields: tuple[str, ...] = ()
+
+    def __init__(self, cfg):
+        self.cfg = cfg
+        self.prm = self.params(cfg)
+
+    @classmethod
+    def accepts(cls, cfg) -> bool:
+        """Whether this component is the one ``cfg`` chooses among its registry line's."""
+        return True
+
+    @classmethod
+    def check(cls, cfg, source: str) -> None:
+        """Checks across keys; raise :class:`ConfigError` (one line) if they fail."""
+
+    def params(self, cfg) -> NamedTuple | None:
+        """The component's constants as one record for its numba passes."""
+        return None
+
+    def needs(self) -> tuple[str, ...]:
+        """Per-particle fields this configured component needs."""
+        return self.fields
+
+    def wave_speed(self) -> float:
+        """Fastest signal speed it adds to the CFL condition, m/s (0: none)."""
+        return 0.0
+
+
+def fail(source: str, key: str, value, why: str) -> None:
+    """Raise the one-line :class:`ConfigError` of a failed cross-key check."""
+    raise ConfigError(f"{source}: {key} = {value!r}: {why}")
+
+
+class StressModel(Component):
+    """A stress model: the pressure (5) of every particle and the deviator s of the granular
+    ones, each step.  ``stress(sim)`` is its pass; ``holds_shear`` says whether it can hold a
+    static shear stress (and so an anisotropic initial state, ``material.k0``)."""
+
+    fields = ("s",)
+    holds_shear = False
+
+    def __init__(self, cfg):
+        self.rho0 = cfg.rho0
+        self.b = cfg.rho0 * cfg.sph.cs ** 2
+        super().__init__(cfg)
+
+    def pressures(self, parts) -> None:
+        """P of every particle held, from its density (5)."""
+        from . import eos
+        eos.pressures(parts.n, parts.rho, self.rho0, self.b, parts.p)
+
+    def volumes_and_pressures(self, parts) -> None:
+        """S = m/rho and P (5) of every particle held."""
+        from . import eos
+        eos.volumes_and_pressures(parts.n, parts.m, parts.rho, self.rho0, self.b, parts.vol,
+                                  parts.p)
+
+    def deviator(self, sim) -> None:
+        """New deviator of every granular particle held, from the previous one in ``s``."""
+        raise NotImplementedError
+
+    def stress(self, sim) -> None:
+        """The model's pass: volumes and pressures, then the deviator."""
+        self.volumes_and_pressures(sim.parts)
+        self.deviator(sim)
+
+    def wave_speed(self) -> float:
+        """The sound speed Cs of (5)."""
+        return self.cfg.sph.cs
