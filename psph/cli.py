@@ -118,10 +118,11 @@ def main(argv: list[str] | None = None) -> int:
               f"(t_b = {snap['attrs']['tb']:.4g}, step {snap['attrs']['step']})"
               + (f" into {path}" if not append else ""), flush=True)
     elif dist.rank == 0 and not args.scene and not args.quiet:
+        from .physics import model_class
         print(f"psph: no scene given: running the built-in default (the paper's column at "
-              f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, Maxwell deviator, about 1.5 "
-              f"minutes on one core); run/paper_column.toml has the paper's full settings",
-              flush=True)
+              f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, stress model "
+              f"{model_class(cfg).name}, about 1.5 minutes on one core); "
+              f"run/paper_column.toml has the paper's full settings", flush=True)
 
     from .driver import run
 

@@ -28,7 +28,6 @@ from .fields import NO_FIELD
 from .neighbours import NeighbourList
 from .particles import Particles
 from .physics import Physics
-from .physics.wall_faces import confine
 
 PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "integrate",
           "halo", "migrate", "diagnostics", "output")
@@ -41,8 +40,11 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces):
 
     Verlet (Monaghan 2005): x^{n+1} = x^n + dt v^n + dt^2/2 a^n and
     v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step.  Each
-    particle is then kept inside the wall ``faces`` (D19,
-    :func:`psph.physics.wall_faces.confine`); the corrections are counted.
+    particle is then kept inside the wall ``faces`` (D19, the array of
+    :meth:`psph.physics.wall_faces.WallFaces.params`: floor x-range, left and right faces,
+    the walls' top): a granular particle beyond one is mirrored back to the same depth
+    inside and loses its velocity into the wall (both Verlet levels).  Each correction is
+    counted.
     """
     vmax2 = 0.0
     dmax2 = 0.0
@@ -59,7 +61,24 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces):
             vp[i, c] = v[i, c]
             v[i, c] = vn
             x[i, c] = xn
-        hits += confine(i, x, v, vp, faces)
+        # the wall faces (D19, psph.physics.wall_faces): mirrored back inside, velocity
+        # into the wall removed; fused here, as a call per particle costs 10x this loop
+        if x[i, 1] < 0.0 and faces[0] <= x[i, 0] <= faces[1]:
+            x[i, 1] = -x[i, 1]
+            v[i, 1] = max(v[i, 1], 0.0)
+            vp[i, 1] = max(vp[i, 1], 0.0)
+            hits += 1
+        if x[i, 1] < faces[4]:
+            if x[i, 0] < faces[2]:
+                x[i, 0] = 2.0 * faces[2] - x[i, 0]
+                v[i, 0] = max(v[i, 0], 0.0)
+                vp[i, 0] = max(vp[i, 0], 0.0)
+                hits += 1
+            elif x[i, 0] > faces[3]:
+                x[i, 0] = 2.0 * faces[3] - x[i, 0]
+                v[i, 0] = min(v[i, 0], 0.0)
+                vp[i, 0] = min(vp[i, 0], 0.0)
+                hits += 1
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
         if sp2 > vmax2:
             vmax2 = sp2

@@ -76,6 +76,16 @@ def test_short_run_writes_the_layout(tmp_path):
         assert ep[0] == pytest.approx(1.0) and ep[-1] < 1.0
 
 
+def test_a_key_the_physics_does_not_use_is_reported_once_and_the_run_goes_on(tmp_path):
+    out = tmp_path / "dp.h5"
+    r = psph("--set", "material.model=\"drucker_prager\"", "--set", "material.c0=0.2",
+             "--set", "time.max_steps=10", "--output", str(out))
+    assert r.returncode == 0, r.stderr
+    warnings = [ln for ln in r.stderr.splitlines() if "warning" in ln]
+    assert len(warnings) == 1 and "material.c0" in warnings[0] and "hypoplastic" in warnings[0]
+    assert "stress model drucker_prager" in r.stdout and out.exists()
+
+
 @pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
 def test_bad_input_under_mpi_ends_every_rank():
     t0 = time.time()

@@ -1,11 +1,11 @@
 """Impermeable wall faces (D19): a counted safety net behind the boundary particles.  A
 granular particle that ends a step beyond a wall's face is mirrored back to the same depth
-inside and loses its velocity into the wall (both Verlet levels)."""
+inside and loses its velocity into the wall (both Verlet levels); the rule itself runs in
+:func:`psph.integrator.verlet`."""
 from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba as nb
 import numpy as np
 
 from ..scene import side_wall_rows
@@ -21,33 +21,6 @@ class Faces(NamedTuple):
     left: float
     right: float
     top: float
-
-
-@nb.njit(cache=True, inline="always")
-def confine(i, x, v, vp, f):
-    """Put particle i back inside the faces ``f``; return the number of corrections.
-
-    Below the floor's face y = 0 while over the floor, or, below the walls' top, left of the
-    left face or right of the right one: mirrored back, velocity into the wall removed.
-    """
-    hits = 0
-    if x[i, 1] < 0.0 and f.floor_lo <= x[i, 0] <= f.floor_hi:
-        x[i, 1] = -x[i, 1]
-        v[i, 1] = max(v[i, 1], 0.0)
-        vp[i, 1] = max(vp[i, 1], 0.0)
-        hits += 1
-    if x[i, 1] < f.top:
-        if x[i, 0] < f.left:
-            x[i, 0] = 2.0 * f.left - x[i, 0]
-            v[i, 0] = max(v[i, 0], 0.0)
-            vp[i, 0] = max(vp[i, 0], 0.0)
-            hits += 1
-        elif x[i, 0] > f.right:
-            x[i, 0] = 2.0 * f.right - x[i, 0]
-            v[i, 0] = min(v[i, 0], 0.0)
-            vp[i, 0] = min(vp[i, 0], 0.0)
-            hits += 1
-    return hits
 
 
 def faces_of(cfg) -> Faces:
@@ -70,9 +43,12 @@ def faces_of(cfg) -> Faces:
 
 
 class WallFaces(Component):
-    """The faces of the scene's walls; :func:`confine` runs inside the Verlet update."""
+    """The faces of the scene's walls.  Their rule runs inside the Verlet update
+    (:func:`psph.integrator.verlet`), fused into its loop: a per-particle call there costs
+    ten times the loop itself (measured with numba 0.60; docs/architecture.md)."""
 
     name = "wall faces"
 
-    def params(self, cfg) -> Faces:
-        return faces_of(cfg)
+    def params(self, cfg) -> np.ndarray:
+        """The faces as the array (floor_lo, floor_hi, left, right, top) of the Verlet pass."""
+        return np.array(faces_of(cfg))
