@@ -45,10 +45,29 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--restart", metavar="RUN.h5",
                     help="continue the run stored in RUN.h5 (in that file, unless --output "
                          "names a new one); only time.*, output.* and parallel.* may be --set")
+    ap.add_argument("--walltime", metavar="H:MM",
+                    help="stop before this wall-clock time has passed, writing a restartable "
+                         "snapshot, as on SIGTERM (exit status 143)")
     ap.add_argument("--snapshot", type=int, metavar="K",
                     help="with --restart: continue from snapshot K (default the last; "
                          "negative counts from the end)")
     return ap
+
+
+def parse_walltime(text: str) -> float:
+    """Seconds of ``H:MM`` (or ``H:MM:SS``); ConfigError if it is not that."""
+    from .config import ConfigError
+    parts = text.split(":")
+    try:
+        if len(parts) not in (2, 3) or any(not p.isdigit() for p in parts):
+            raise ValueError
+        h, m, sec = (int(p) for p in (parts + ["0"])[:3])
+        if m >= 60 or sec >= 60 or h * 3600 + m * 60 + sec == 0:
+            raise ValueError
+    except ValueError:
+        raise ConfigError(f"--walltime {text!r}: expected H:MM (or H:MM:SS), more than "
+                          f"zero") from None
+    return float(h * 3600 + m * 60 + sec)
 
 
 #: Sections that may change on a restart without changing the physics.
@@ -66,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     lead = os.environ.get("PMI_RANK", "0") in ("0", "")
     snap = None
     try:
+        walltime_s = parse_walltime(args.walltime) if args.walltime else None
         if args.restart:
             if args.scene:
                 raise ConfigError(f"{args.scene}: a scene file cannot be given with --restart")
@@ -126,5 +146,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from .driver import run
 
-    run(cfg, dist, path, quiet=args.quiet, restart=snap, append=append)
+    summary = run(cfg, dist, path, quiet=args.quiet, restart=snap, append=append,
+                  walltime_s=walltime_s)
+    if summary["stopped_by"]:
+        from .driver import stop_status
+        return stop_status(summary["stopped_by"])
     return 0

@@ -287,12 +287,16 @@ class Distributor:
     # ---- reductions
     def max2(self, a: float, b: float) -> tuple[float, float]:
         """Global maxima of two numbers in one message."""
+        return self.max3(a, b, 0.0)[:2]
+
+    def max3(self, a: float, b: float, c: float) -> tuple[float, float, float]:
+        """Global maxima of three numbers in one message (the step's only reduction)."""
         if self.size == 1:
-            return a, b
-        self._red[0], self._red[1] = a, b
-        self.comm.Allreduce([self._red[:2], self.MPI.DOUBLE], [self._red_out[:2], self.MPI.DOUBLE],
+            return a, b, c
+        self._red[0], self._red[1], self._red[2] = a, b, c
+        self.comm.Allreduce([self._red[:3], self.MPI.DOUBLE], [self._red_out[:3], self.MPI.DOUBLE],
                             op=self.MPI.MAX)
-        return float(self._red_out[0]), float(self._red_out[1])
+        return float(self._red_out[0]), float(self._red_out[1]), float(self._red_out[2])
 
     def sum_array(self, a: np.ndarray) -> np.ndarray:
         """Global element-wise sum of a float64 array."""

@@ -90,6 +90,18 @@ holds the whole state (positions, both Verlet levels of velocity and density, de
 so the continuation is bitwise identical to the uninterrupted run, on the same or another rank
 count (`tests/test_io.py`).
 
+## Graceful stops
+
+On SIGTERM or SIGINT (to any rank, or to `mpirun`, which forwards it), every rank finishes
+the step it is in, writes a complete snapshot of that step, closes the file and exits with
+status 143 (SIGTERM) or 130 (SIGINT); `--walltime H:MM` (or `H:MM:SS`) does the same, as
+SIGTERM, once that much wall-clock time has passed since the start, before a scheduler's
+limit. The ranks agree on the step through the step's one reduction (the stop request rides
+with the CFL speed and the list displacement: no extra message). A line on stderr says what
+stopped the run. `--restart RUN.h5` continues from that snapshot bitwise as if the run had
+never stopped (`tests/test_driver.py`, on 1 and 2 ranks). A second signal of the same kind
+while the first is being served ends the process at once.
+
 ## Crash safety
 
 The file is flushed after every snapshot and is not touched between snapshots, so a run

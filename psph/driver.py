@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import signal
 import sys
 import time
 
@@ -54,6 +55,62 @@ def restart_share(snap: dict, dist: Distributor):
     return snap["id"][rows], snap["kind"][rows], values
 
 
+#: Exit status of a run stopped early, restartably: 128 + the signal's number (143 for
+#: SIGTERM, 130 for SIGINT); the wall-time limit counts as SIGTERM, as a scheduler's would.
+def stop_status(code: float) -> int:
+    """Exit status for a stop request ``code`` (a signal number)."""
+    return 128 + int(code)
+
+
+class StopRequest:
+    """Turns SIGTERM and SIGINT, and the wall-time limit, into a request to stop.
+
+    The handlers only set the simulation's ``stop_request``; the step's one reduction makes
+    every rank see the largest request after the same step, so all ranks finish that step,
+    write a complete snapshot and close the file together.  A second signal of the same kind
+    while the first is being served ends the process at once (the default action).
+
+    Parameters
+    ----------
+    sim : Simulation
+        The run whose ``stop_request`` is set.
+    walltime_s : float or None
+        Seconds after ``t0`` at which to stop (as SIGTERM); None for no limit.
+    t0 : float
+        ``time.perf_counter()`` at the start of the run.
+    """
+
+    def __init__(self, sim, walltime_s=None, t0=0.0):
+        self.sim = sim
+        self.deadline = None if walltime_s is None else t0 + walltime_s
+        #: whether this rank's own clock passed the limit
+        self.by_walltime = False
+        self._old = {}
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            try:
+                self._old[sig] = signal.signal(sig, self._handle)
+            except ValueError:      # not the main thread (tests driving run() from a thread)
+                pass
+
+    def _handle(self, signum, frame):
+        if self.sim.stop_request == signum:
+            signal.signal(signum, signal.SIG_DFL)
+            signal.raise_signal(signum)
+        self.sim.stop_request = float(signum)
+
+    def poll(self) -> None:
+        """Request a stop once the wall-time limit has passed (called every step)."""
+        if self.deadline is not None and self.sim.stop_request == 0.0 \
+                and time.perf_counter() >= self.deadline:
+            self.sim.stop_request = float(signal.SIGTERM)
+            self.by_walltime = True
+
+    def restore(self) -> None:
+        """Put the previous handlers back."""
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+
+
 def fmt_seconds(s: float) -> str:
     """Format seconds as 1h02m03s / 2m03s / 3.4s."""
     if not math.isfinite(s):
@@ -66,7 +123,8 @@ def fmt_seconds(s: float) -> str:
 
 
 def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = False,
-        restart: dict | None = None, append: bool = False) -> dict:
+        restart: dict | None = None, append: bool = False,
+        walltime_s: float | None = None) -> dict:
     """Run a scene to ``time.tb_end`` (or ``time.max_steps``).
 
     Parameters
@@ -85,11 +143,15 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     append : bool
         With ``restart``: continue in ``output_path`` itself (later snapshots and
         diagnostics are dropped first) instead of creating it.
+    walltime_s : float, optional
+        Stop (restartably, as on SIGTERM) once this many seconds have passed since the start.
 
     Returns
     -------
     dict
-        Summary: steps, wall time, final diagnostics, seconds per phase (mean over ranks).
+        Summary: steps, wall time, final diagnostics, seconds per phase (mean over ranks),
+        and ``stopped_by``: 0, or the signal number of an early stop (SIGTERM, SIGINT, or
+        SIGTERM for the wall-time limit), after which the last snapshot is the state reached.
     """
     say = (lambda *a: print(*a, flush=True)) if dist.rank == 0 and not quiet else (lambda *a: None)
     t_start = time.perf_counter()
@@ -123,8 +185,12 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
             out.write_snapshot(sim)
             sim.timers.lap("output")
     next_snap = (math.floor(sim.tb / snap_every + 1e-9) + 1) * snap_every
+    stopper = StopRequest(sim, walltime_s, t_start)
     while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
+        stopper.poll()
         sim.step()
+        if sim.stop:
+            break
         done_snap = sim.tb >= next_snap - eps
         if (sim.step_count % cfg.time.diag_every == 0) or done_snap:
             sim.timers.reset_clock()
@@ -146,6 +212,13 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
             eta = el * (1 - frac) / frac if frac > 0 else float("inf")
             say(f"  t_b {sim.tb:6.3f}/{tb_end:g}  step {sim.step_count:8d}  dt {sim.dt:.3g} s  "
                 f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
+    stopper.restore()
+    stopped_by = int(sim.stop)
+    if stopped_by and dist.rank == 0:
+        why = ("the wall-time limit" if stopper.by_walltime
+               else signal.Signals(stopped_by).name)
+        print(f"psph: stopped by {why} at step {sim.step_count} (t_b = {sim.tb:.4g}): the "
+              f"last snapshot is restartable (--restart)", file=sys.stderr, flush=True)
     if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
         diag.record()
     wall_hits = dist.allsum_int(sim.wall_hits)
@@ -176,7 +249,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "n_granular": n_gran, "particle_steps_per_s": nsteps * n_total / loop if loop else 0.0,
         "final": final, "phases": dict(zip(PHASES, phases)),
         "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
-        "ghost_share": ghosts / n_total, "wall_hits": wall_hits,
+        "ghost_share": ghosts / n_total, "wall_hits": wall_hits, "stopped_by": stopped_by,
         "deposit": (front, top),
         # the deposit's front within 2 d of the floor's end: its runout is capped there
         "at_floor_end": ("right" not in cfg.scene.walls

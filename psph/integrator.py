@@ -9,8 +9,8 @@ One step (docs/model.md, "Time stepping"; docs/architecture.md):
    the owned granular particles;
 2. Verlet update of the owned granular particles (boundary particles never move), kept inside
    the wall faces, and of the density where it is advanced;
-3. one reduction: global max speed (for the next step's CFL) and max displacement since the
-   last list build;
+3. one reduction: global max speed (for the next step's CFL), max displacement since the
+   last list build, and any rank's request to stop (a signal or the wall-time limit);
 4. if a particle may have moved half the skin: migrate, rebalance if needed, rebuild the
    halo and the neighbour lists; otherwise refresh the ghosts (one message each way).
 """
@@ -153,6 +153,10 @@ class Simulation:
         self.n_rebalances = 0
         self.vmax = 0.0
         self.dmax = 0.0
+        #: this rank's request to stop (a signal number, or any positive code; 0: none),
+        #: and the largest over all ranks after the last step (psph.driver.StopRequest)
+        self.stop_request = 0.0
+        self.stop = 0.0
         self._init_decomposition()
         self.refresh_derived()
         self.vmax = self._global_vmax()
@@ -238,7 +242,8 @@ class Simulation:
         self.physics.density.integrate(self, dt, first)
         self.wall_hits += hits
         tm.lap("integrate")
-        self.vmax, self.dmax = self.dist.max2(vloc, dloc)
+        # one message: the CFL speed, the list's displacement and any rank's stop request
+        self.vmax, self.dmax, self.stop = self.dist.max3(vloc, dloc, self.stop_request)
         tm.lap("halo")
         self.t += dt
         self.step_count += 1
