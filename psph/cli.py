@@ -71,7 +71,10 @@ def parse_walltime(text: str) -> float:
 
 
 #: Sections that may change on a restart without changing the physics.
-RESTART_SECTIONS = ("time", "output", "parallel")
+RESTART_SECTIONS = ("time", "output", "parallel", "guards")
+
+#: Exit status of a run stopped by a run-time guard (psph.guards).
+GUARD_STATUS = 3
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -148,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
 
     summary = run(cfg, dist, path, quiet=args.quiet, restart=snap, append=append,
                   walltime_s=walltime_s)
+    if summary["guard"]:
+        return GUARD_STATUS
     if summary["stopped_by"]:
         from .driver import stop_status
         return stop_status(summary["stopped_by"])

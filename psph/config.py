@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import tomllib
 
-from . import physics
+from . import guards, physics
 from typing import Any
 
 
@@ -93,6 +93,7 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                     "psph_run-1.h5, ... is used)"),
         "snapshot_every_tb": Key(0.5, float, "-", "snapshot interval in t_b", positive),
     },
+    "guards": guards.KEYS,
     "parallel": {
         "rebalance_threshold": Key(1.1, float, "-",
                                    "rebalance strips when max/mean owned count exceeds this",

@@ -325,6 +325,10 @@ class Distributor:
         """Global sum of an integer."""
         return int(n) if self.size == 1 else int(self.comm.allreduce(int(n)))
 
+    def allgather(self, obj) -> list:
+        """A Python object from every rank, in rank order (rare, small messages only)."""
+        return [obj] if self.size == 1 else self.comm.allgather(obj)
+
     def bcast(self, obj, root: int = 0):
         """Broadcast a Python object from ``root``."""
         return obj if self.size == 1 else self.comm.bcast(obj, root=root)

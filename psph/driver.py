@@ -8,6 +8,7 @@ import time
 
 import numpy as np
 
+from . import guards
 from . import scene as scene_mod
 from .config import Config
 from .decomposition import Distributor
@@ -186,6 +187,8 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
             sim.timers.lap("output")
     next_snap = (math.floor(sim.tb / snap_every + 1e-9) + 1) * snap_every
     stopper = StopRequest(sim, walltime_s, t_start)
+    dt_rest = sim.cfl_dt(0.0)
+    tripped = None
     while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
         stopper.poll()
         sim.step()
@@ -194,8 +197,10 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         done_snap = sim.tb >= next_snap - eps
         if (sim.step_count % cfg.time.diag_every == 0) or done_snap:
             sim.timers.reset_clock()
-            diag.record()
+            tripped = guards.check(diag.record(), cfg, dt_rest)
             sim.timers.lap("diagnostics")
+            if tripped:
+                break
         if done_snap and out:
             out.append_diagnostics(diag.unflushed())
             out.write_snapshot(sim)
@@ -214,6 +219,17 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
                 f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
     stopper.restore()
     stopped_by = int(sim.stop)
+    guard_attrs = None
+    if tripped:
+        pid, gx, gy = guards.offender(sim)
+        finite = tripped[0] != "non-finite state"
+        if dist.rank == 0:
+            print(f"psph: error: guard '{tripped[0]}' stopped the run at step "
+                  f"{sim.step_count} (t_b = {sim.tb:.4g}): {tripped[1]}; first offending "
+                  f"particle id {pid} at ({gx:.4g}, {gy:.4g}) m"
+                  + ("; last snapshot written, marked 'guard'" if finite and out else ""),
+                  file=sys.stderr, flush=True)
+        guard_attrs = {"guard": tripped[0]}
     if stopped_by and dist.rank == 0:
         why = ("the wall-time limit" if stopper.by_walltime
                else signal.Signals(stopped_by).name)
@@ -229,7 +245,10 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     if out:
         out.append_diagnostics(diag.unflushed())
         last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
-        if last_tb < sim.tb - eps:
+        if guard_attrs is not None:
+            if guard_attrs["guard"] != "non-finite state":
+                out.write_snapshot(sim, guard_attrs)
+        elif last_tb < sim.tb - eps:
             out.write_snapshot(sim)
         # cost of this (part of the) run, for speed-against-error studies
         out.f.attrs["wall_s"] = dist.bcast(time.perf_counter() - t_start)
@@ -250,6 +269,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "final": final, "phases": dict(zip(PHASES, phases)),
         "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
         "ghost_share": ghosts / n_total, "wall_hits": wall_hits, "stopped_by": stopped_by,
+        "guard": tripped[0] if tripped else None,
         "deposit": (front, top),
         # the deposit's front within 2 d of the floor's end: its runout is capped there
         "at_floor_end": ("right" not in cfg.scene.walls
@@ -259,7 +279,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         print(f"psph: warning: the deposit reaches the floor's end (x = {sim.walls[1]:.4g} m), "
               f"so its runout is capped there: lengthen scene.floor_length",
               file=sys.stderr, flush=True)
-    if dist.rank == 0 and not quiet:
+    if dist.rank == 0 and not quiet and not tripped:
         print_summary(cfg, summary, output_path)
     return summary
 

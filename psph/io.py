@@ -91,8 +91,11 @@ class Output:
         g.attrs["records"] = 0
         self.f.flush()
 
-    def write_snapshot(self, sim) -> str:
-        """Write the owned particles of every rank as one snapshot group; return its name."""
+    def write_snapshot(self, sim, attrs: dict | None = None) -> str:
+        """Write the owned particles of every rank as one snapshot group; return its name.
+
+        ``attrs`` are extra attributes of the group (``guard``: the guard that stopped the
+        run at this snapshot)."""
         p, dist = sim.parts, self.dist
         n = p.n_owned
         off = dist.exscan(n)
@@ -103,6 +106,8 @@ class Output:
         g.attrs["tb"] = sim.tb
         g.attrs["step"] = sim.step_count
         g.attrs["dt"] = sim.dt
+        for k, v in (attrs or {}).items():
+            g.attrs[k] = v
         for key in snapshot_fields(p):
             f = FIELDS[key]
             shape = (total,) if f.ncomp == 0 else (total, f.ncomp)
