@@ -99,8 +99,8 @@ SIGTERM, once that much wall-clock time has passed since the start, before a sch
 limit. The ranks agree on the step through the step's one reduction (the stop request rides
 with the CFL speed and the list displacement: no extra message). A line on stderr says what
 stopped the run. `--restart RUN.h5` continues from that snapshot bitwise as if the run had
-never stopped (`tests/test_driver.py`, on 1 and 2 ranks). A second signal of the same kind
-while the first is being served ends the process at once.
+never stopped (`tests/test_driver.py`, on 1 and 2 ranks). Repeated signals change nothing (a
+scheduler signals every process of the job, and `mpirun` forwards its own too).
 
 ## Crash safety
 

@@ -68,8 +68,8 @@ class StopRequest:
 
     The handlers only set the simulation's ``stop_request``; the step's one reduction makes
     every rank see the largest request after the same step, so all ranks finish that step,
-    write a complete snapshot and close the file together.  A second signal of the same kind
-    while the first is being served ends the process at once (the default action).
+    write a complete snapshot and close the file together.  Repeated signals change nothing
+    (a scheduler signals every process of the job, and ``mpirun`` forwards its own too).
 
     Parameters
     ----------
@@ -94,10 +94,10 @@ class StopRequest:
                 pass
 
     def _handle(self, signum, frame):
-        if self.sim.stop_request == signum:
-            signal.signal(signum, signal.SIG_DFL)
-            signal.raise_signal(signum)
-        self.sim.stop_request = float(signum)
+        # the first signal decides; a repeat (a scheduler signals every process, and the
+        # launcher forwards it too) changes nothing
+        if self.sim.stop_request == 0.0:
+            self.sim.stop_request = float(signum)
 
     def poll(self) -> None:
         """Request a stop once the wall-time limit has passed (called every step)."""

@@ -51,7 +51,7 @@ def test_a_signal_stops_every_rank_with_a_restartable_snapshot(tmp_path, ranks, 
     while completed_snapshots(xdmf) < 3 and time.time() - t0 < 120:
         assert proc.poll() is None, "the run ended early"
         time.sleep(0.02)
-    os.kill(proc.pid, sig)          # the launcher (or the lone rank) gets the signal
+    os.killpg(proc.pid, sig)        # as a scheduler does: the launcher and every rank
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == status, err
     assert "stopped by" in err and "restartable" in err
