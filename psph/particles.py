@@ -61,6 +61,16 @@ class Particles:
         """Whether this run holds field ``name``."""
         return name in self.fields
 
+    def _reset_owned(self, ids, kind) -> int:
+        """Hold ``len(ids)`` owned particles (no ghosts) with these ids and kinds."""
+        k = len(ids)
+        self.n = 0
+        self.reserve(k)
+        self.n_owned = self.n = k
+        self.id[:k] = ids
+        self.kind[:k] = kind
+        return k
+
     def set_owned(self, ids, kind, values: dict) -> None:
         """Replace all particles by owned ones with ``ids``, ``kind`` and initial ``values``.
 
@@ -68,12 +78,7 @@ class Particles:
         its ``init_from`` field, or keeps the registry's fill value.  Fields not held are
         ignored.
         """
-        k = len(ids)
-        self.n = 0
-        self.reserve(k)
-        self.n_owned = self.n = k
-        self.id[:k] = ids
-        self.kind[:k] = kind
+        k = self._reset_owned(ids, kind)
         for name in self.fields:
             f = FIELDS[name]
             src = values.get(name)
@@ -109,17 +114,8 @@ class Particles:
     def set_owned_packed(self, ids, kind, state: np.ndarray) -> None:
         """Replace all particles by owned ones from ``ids``, ``kind`` and packed ``state``
         (work fields are left as they are: every step recomputes them)."""
-        k = len(ids)
-        self.n = 0
-        self.reserve(k)
-        self.n_owned = self.n = k
-        self.id[:k] = ids
-        self.kind[:k] = kind
+        self._reset_owned(ids, kind)
         self.unpack_state(state, 0)
-
-    def state_dict(self, idx) -> dict:
-        """Migrating fields of particles ``idx`` as a dict (for :meth:`set_owned`)."""
-        return {name: getattr(self, name)[idx] for name, _, _ in self.state_layout}
 
     def owned(self, name: str) -> np.ndarray:
         """View of field ``name`` over the owned particles."""
