@@ -27,6 +27,31 @@ def last_state(path):
         return {k: g[k][:][order] for k in g if k != "rank"}, (g.attrs["step"], g.attrs["time"])
 
 
+def ranks_of(root):
+    """Pids of the Python processes (the ranks) descending from process ``root``."""
+    parent, argv0 = {}, {}
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/stat") as fh:
+                parent[int(d)] = int(fh.read().rsplit(")", 1)[1].split()[1])
+            with open(f"/proc/{d}/cmdline", "rb") as fh:
+                argv0[int(d)] = fh.read().split(b"\0")[0].decode()
+        except (OSError, IndexError, ValueError):
+            continue
+
+    def descends(pid):
+        while pid in parent and pid > 1:
+            pid = parent[pid]
+            if pid == root:
+                return True
+        return False
+    exe = os.path.realpath(sys.executable)
+    return sorted(pid for pid, a in argv0.items()
+                  if a and descends(pid) and os.path.realpath(a) == exe)
+
+
 def start(path, ranks, tb_end, sig_after=None, extra=()):
     cmd = [sys.executable, "-m", "psph", *RUN, "--set", f"time.tb_end={tb_end}",
            "--output", str(path), *extra]
@@ -51,7 +76,11 @@ def test_a_signal_stops_every_rank_with_a_restartable_snapshot(tmp_path, ranks, 
     while completed_snapshots(xdmf) < 3 and time.time() - t0 < 120:
         assert proc.poll() is None, "the run ended early"
         time.sleep(0.02)
-    os.killpg(proc.pid, sig)        # as a scheduler does: the launcher and every rank
+    # one rank alone gets the signal (mpirun's own exit status after it is itself signalled
+    # is MPICH's to decide); the others learn of it through the step's reduction
+    pids = [proc.pid] if ranks == 1 else ranks_of(proc.pid)
+    assert len(pids) == ranks
+    os.kill(pids[-1], sig)
     out, err = proc.communicate(timeout=120)
     assert proc.returncode == status, err
     assert "stopped by" in err and "restartable" in err
