@@ -94,17 +94,23 @@ def _as2d(a: np.ndarray) -> np.ndarray:
     return a.reshape(a.shape[0], -1)
 
 
-def pack_fields(parts: Particles, lay, idx: np.ndarray, buf: np.ndarray) -> None:
-    """Pack the fields of layout ``lay`` (see :func:`psph.fields.layout`) of particles ``idx``
-    into the rows of ``buf``, without allocating."""
-    for name, col, _ in lay:
-        _gather(idx, _as2d(getattr(parts, name)), buf, col)
+def field_views(parts: Particles, lay) -> list:
+    """(2-D view, first column) of each field of layout ``lay`` (:func:`psph.fields.layout`);
+    valid until the storage next grows."""
+    return [(_as2d(getattr(parts, name)), col) for name, col, _ in lay]
 
 
-def unpack_fields(parts: Particles, lay, start: int, buf: np.ndarray) -> None:
+def pack_fields(views, idx: np.ndarray, buf: np.ndarray) -> None:
+    """Pack the fields of ``views`` (:func:`field_views`) of particles ``idx`` into the rows
+    of ``buf``, without allocating."""
+    for arr, col in views:
+        _gather(idx, arr, buf, col)
+
+
+def unpack_fields(views, start: int, buf: np.ndarray) -> None:
     """Write the rows of ``buf`` packed by :func:`pack_fields` into slots from ``start`` on."""
-    for name, col, _ in lay:
-        _scatter(start, buf, col, _as2d(getattr(parts, name)))
+    for arr, col in views:
+        _scatter(start, buf, col, arr)
 
 
 # ------------------------------------------------------------------------------ distributor
@@ -131,6 +137,7 @@ class Distributor:
         self._send_buf = (np.zeros((0, 0)), np.zeros((0, 0)))
         self._recv_buf = (np.zeros((0, 0)), np.zeros((0, 0)))
         self._recv_start = (0, 0)
+        self._ghost_views = []
         self._red = np.zeros(8)
         self._red_out = np.zeros(8)
 
@@ -233,6 +240,9 @@ class Distributor:
         nrecv = [n or 0 for n in nrecv]
         total = no + nrecv[0] + nrecv[1]
         parts.reserve(total)
+        # the storage does not grow again before the next build: the views stay valid
+        self._ghost_views = field_views(parts, parts.ghost_layout)
+        build_views = field_views(parts, parts.build_layout)
         starts = (no, no + nrecv[0])
         reqs = []
         keep = []
@@ -244,7 +254,7 @@ class Distributor:
             sid = np.ascontiguousarray(parts.id[idx])
             skd = np.ascontiguousarray(parts.kind[idx])
             sfl = np.empty((len(idx), parts.build_width))
-            pack_fields(parts, parts.build_layout, idx, sfl)
+            pack_fields(build_views, idx, sfl)
             rfl[blk] = np.empty((nrecv[blk], parts.build_width))
             keep += [sid, skd, sfl]
             a, b = starts[blk], starts[blk] + nrecv[blk]
@@ -256,7 +266,7 @@ class Distributor:
                      self.comm.Irecv([rfl[blk], MPI.DOUBLE], source=src, tag=30 + side)]
         MPI.Request.Waitall(reqs)
         for blk in (0, 1):
-            unpack_fields(parts, parts.build_layout, starts[blk], rfl[blk])
+            unpack_fields(build_views, starts[blk], rfl[blk])
         parts.n = total
         self._send_idx = sidx
         gw = parts.ghost_width
@@ -276,13 +286,13 @@ class Distributor:
         MPI = self.MPI
         reqs = []
         for side, (dst, src) in enumerate(((self.left, self.right), (self.right, self.left))):
-            pack_fields(parts, parts.ghost_layout, self._send_idx[side], self._send_buf[side])
+            pack_fields(self._ghost_views, self._send_idx[side], self._send_buf[side])
             blk = 1 - side
             reqs.append(self.comm.Isend([self._send_buf[side], MPI.DOUBLE], dest=dst, tag=40 + side))
             reqs.append(self.comm.Irecv([self._recv_buf[blk], MPI.DOUBLE], source=src, tag=40 + side))
         MPI.Request.Waitall(reqs)
         for blk in (0, 1):
-            unpack_fields(parts, parts.ghost_layout, self._recv_start[blk], self._recv_buf[blk])
+            unpack_fields(self._ghost_views, self._recv_start[blk], self._recv_buf[blk])
 
     # ---- reductions
     def max2(self, a: float, b: float) -> tuple[float, float]:

@@ -13,8 +13,8 @@ from . import scene as scene_mod
 from .config import Config
 from .decomposition import Distributor
 from .diagnostics import Diagnostics, deposit_extent
-from .integrator import PHASES, Simulation
 from .fields import FIELDS
+from .integrator import PHASES, Simulation
 from .io import Output, complete_snapshots
 
 
@@ -56,10 +56,10 @@ def restart_share(snap: dict, dist: Distributor):
     return snap["id"][rows], snap["kind"][rows], values
 
 
-#: Exit status of a run stopped early, restartably: 128 + the signal's number (143 for
-#: SIGTERM, 130 for SIGINT); the wall-time limit counts as SIGTERM, as a scheduler's would.
 def stop_status(code: float) -> int:
-    """Exit status for a stop request ``code`` (a signal number)."""
+    """Exit status of a run stopped early, restartably, by stop request ``code`` (a signal
+    number): 128 + it, so 143 for SIGTERM and 130 for SIGINT; the wall-time limit counts as
+    SIGTERM, as a scheduler's would."""
     return 128 + int(code)
 
 
@@ -219,17 +219,16 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
                 f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
     stopper.restore()
     stopped_by = int(sim.stop)
-    guard_attrs = None
+    # a guard's last snapshot is written only where the state is still finite
+    guard_snapshot = bool(tripped) and tripped[0] != "non-finite state"
     if tripped:
         pid, gx, gy = guards.offender(sim)
-        finite = tripped[0] != "non-finite state"
         if dist.rank == 0:
             print(f"psph: error: guard '{tripped[0]}' stopped the run at step "
                   f"{sim.step_count} (t_b = {sim.tb:.4g}): {tripped[1]}; first offending "
                   f"particle id {pid} at ({gx:.4g}, {gy:.4g}) m"
-                  + ("; last snapshot written, marked 'guard'" if finite and out else ""),
-                  file=sys.stderr, flush=True)
-        guard_attrs = {"guard": tripped[0]}
+                  + ("; last snapshot written, marked 'guard'" if guard_snapshot and out
+                     else ""), file=sys.stderr, flush=True)
     if stopped_by and dist.rank == 0:
         why = ("the wall-time limit" if stopper.by_walltime
                else signal.Signals(stopped_by).name)
@@ -245,10 +244,9 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     if out:
         out.append_diagnostics(diag.unflushed())
         last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
-        if guard_attrs is not None:
-            if guard_attrs["guard"] != "non-finite state":
-                out.write_snapshot(sim, guard_attrs)
-        elif last_tb < sim.tb - eps:
+        if guard_snapshot:
+            out.write_snapshot(sim, {"guard": tripped[0]})
+        elif not tripped and last_tb < sim.tb - eps:
             out.write_snapshot(sim)
         # cost of this (part of the) run, for speed-against-error studies
         out.f.attrs["wall_s"] = dist.bcast(time.perf_counter() - t_start)

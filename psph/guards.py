@@ -64,8 +64,9 @@ def worst_local(n_owned, kind, ids, x, v):
     for i in range(n_owned):
         if kind[i] != 0:
             continue
-        sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + 0.0 * (x[i, 0] + x[i, 1])
-        score = math.sqrt(sp2) if np.isfinite(sp2) else np.inf
+        sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
+        finite = np.isfinite(sp2) and np.isfinite(x[i, 0]) and np.isfinite(x[i, 1])
+        score = math.sqrt(sp2) if finite else np.inf
         if score > best or (score == best and ids[i] < bid):
             best = score
             bid = ids[i]

@@ -49,16 +49,25 @@ def declared_keys() -> dict[str, Key]:
     return keys
 
 
-def chosen(cfg) -> list[type[Component]]:
-    """The component classes that configuration ``cfg`` chooses, in step order."""
-    model = next(c for c in STRESS_MODELS[cfg.material.model] if c.accepts(cfg))
-    out = [ALWAYS[0], DENSITIES[cfg.sph.density], model, WALL_STRESSES[cfg.scene.wall_stress]]
-    return out + [c for c in BODY_FORCES if c.accepts(cfg)] + list(ALWAYS[1:])
-
-
 def model_class(cfg) -> type[StressModel]:
     """The stress-model component that ``cfg`` chooses."""
     return next(c for c in STRESS_MODELS[cfg.material.model] if c.accepts(cfg))
+
+
+def selection(cfg) -> dict:
+    """The component classes ``cfg`` chooses, by role: kernel, density, model, wall_stress,
+    body_forces (a list), faces."""
+    return {"kernel": kernel.CombinedKernel, "density": DENSITIES[cfg.sph.density],
+            "model": model_class(cfg), "wall_stress": WALL_STRESSES[cfg.scene.wall_stress],
+            "body_forces": [c for c in BODY_FORCES if c.accepts(cfg)],
+            "faces": wall_faces.WallFaces}
+
+
+def chosen(cfg) -> list[type[Component]]:
+    """The component classes that configuration ``cfg`` chooses, in step order."""
+    sel = selection(cfg)
+    return [sel["kernel"], sel["density"], sel["model"], sel["wall_stress"],
+            *sel["body_forces"], sel["faces"]]
 
 
 class Physics:
@@ -74,13 +83,13 @@ class Physics:
     """
 
     def __init__(self, cfg):
-        kern, dens, model, wall, *rest = chosen(cfg)
-        self.kernel = kern(cfg)
-        self.density = dens(cfg)
-        self.model = model(cfg)
-        self.wall_stress = wall(cfg)
-        self.body_forces = [c(cfg) for c in rest[:-1]]
-        self.faces = rest[-1](cfg)
+        sel = selection(cfg)
+        self.kernel = sel["kernel"](cfg)
+        self.density = sel["density"](cfg)
+        self.model = sel["model"](cfg)
+        self.wall_stress = sel["wall_stress"](cfg)
+        self.body_forces = [c(cfg) for c in sel["body_forces"]]
+        self.faces = sel["faces"](cfg)
 
     @property
     def components(self) -> list[Component]:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from ..keys import ConfigError, Key
+from . import eos
 
 
 class Component:
@@ -82,12 +83,10 @@ class StressModel(Component):
 
     def pressures(self, parts) -> None:
         """P of every particle held, from its density (5)."""
-        from . import eos
         eos.pressures(parts.n, parts.rho, self.rho0, self.b, parts.p)
 
     def volumes_and_pressures(self, parts) -> None:
         """S = m/rho and P (5) of every particle held."""
-        from . import eos
         eos.volumes_and_pressures(parts.n, parts.m, parts.rho, self.rho0, self.b, parts.vol,
                                   parts.p)
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numba as nb
 
+from ..fields import NO_FIELD
 from ..keys import Key
 from .component import Component
 
@@ -51,7 +52,7 @@ class Continuity(Component):
         """Advance the owned particles' density over ``dt``."""
         p = sim.parts
         dil = p.ed is not None
-        integrate(p.n_owned, p.rho, p.rhop, p.drho, p.ed if dil else p.rho, dil, self.prm, dt,
+        integrate(p.n_owned, p.rho, p.rhop, p.drho, p.ed if dil else NO_FIELD, dil, self.prm, dt,
                   first_order)
 
 
