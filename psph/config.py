@@ -7,6 +7,7 @@ names an unknown key, or gives a value of the wrong type or out of range, raises
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 
 from . import guards, physics
@@ -46,6 +47,9 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
         "wall_layers": Key(2, int, "-", "layers of boundary particles in each wall",
                            lambda v: None if 1 <= v <= 6 else "must lie in 1..6"),
         "g": Key(9.81, float, "m/s^2", "gravitational acceleration", positive),
+        "velocity_x": Key(0.0, float, "m/s", "initial velocity of the column along x "
+                          "(a column thrown at a wall; 0: released at rest)"),
+        "velocity_y": Key(0.0, float, "m/s", "initial velocity of the column along y"),
         "channel_width": Key(0.0, float, "m",
                              "width W of a quasi-2-D channel: its two side walls, parallel to "
                              "the x-y plane, rub the flow with Coulomb friction (D20); 0 is "
@@ -98,6 +102,10 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
         "rebalance_threshold": Key(1.1, float, "-",
                                    "rebalance strips when max/mean owned count exceeds this",
                                    lambda v: None if v > 1 else "must be > 1"),
+        "memory_gb": Key(0.0, float, "GB",
+                         "memory the job may use, all ranks together; a scene that would "
+                         "need more is refused before any allocation (0: this machine's)",
+                         nonneg),
     },
 }
 
@@ -267,8 +275,16 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
                 layers.append((path, tomllib.load(fh)))
         except FileNotFoundError:
             raise ConfigError(f"{path}: no such scene file") from None
+        except IsADirectoryError:
+            raise ConfigError(f"{path}: is a directory, not a scene file") from None
+        except OSError as exc:
+            raise ConfigError(f"{path}: cannot read the scene file ({exc.strerror})") from None
+        except UnicodeDecodeError:
+            raise ConfigError(f"{path}: not a text file (a scene file is UTF-8 TOML)") from None
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"{path}: not valid TOML ({exc})") from None
+        if not layers[-1][1]:
+            raise ConfigError(f"{path}: the scene file holds no keys")
     if data is not None:
         layers.append(("data", data))
     for text in overrides:
@@ -305,9 +321,36 @@ def _check_consistency(cfg: Config, source: str) -> None:
                           f"must be at least scene.length = {sc.length!r}")
     for comp in physics.chosen(cfg):
         comp.check(cfg, source)
-    n = (cfg.floor_length / d) * (sc.height / d)
-    if n > 5e7:
-        raise ConfigError(f"{source}: sph.d = {d!r}: about {n:.2g} particles, too many")
+    n = particle_count(cfg)
+    need = n * BYTES_PER_PARTICLE
+    have = cfg.parallel.memory_gb * 1e9 or host_memory()
+    if need > have:
+        raise ConfigError(f"{source}: sph.d = {d!r}: about {n:.3g} particles would need about "
+                          f"{need / 1e9:.3g} GB of memory, more than the {have / 1e9:.3g} GB "
+                          f"{'of parallel.memory_gb' if cfg.parallel.memory_gb else 'of this machine'}"
+                          f" (a coarser sph.d, or parallel.memory_gb for a cluster job)")
+
+
+#: Memory a run holds per particle, bytes: measured 580-640 B at 1.5e5-5.9e5 particles
+#: (peak resident size against particle count, one rank), rounded up.
+BYTES_PER_PARTICLE = 700
+
+
+def particle_count(cfg: Config) -> float:
+    """The number of particles the scene will hold, granular and boundary, from the keys
+    alone (no allocation)."""
+    sc, d = cfg.scene, cfg.sph.d
+    rows = sc.height / d if sc.lattice == "square" else sc.height / (d * math.sqrt(3.0) / 2.0)
+    granular = (sc.length / d) * max(1.0, rows)
+    walls = sum(w in sc.walls for w in ("left", "right"))
+    boundary = sc.wall_layers * (max(cfg.floor_length, sc.length) / d + 2 * sc.wall_layers
+                                 + walls * 1.2 * sc.height / d)
+    return float(granular + boundary)
+
+
+def host_memory() -> float:
+    """Physical memory of this machine, bytes."""
+    return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
 
 
 def unused_keys(cfg: Config) -> list[str]:

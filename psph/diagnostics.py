@@ -5,7 +5,10 @@
 - ``runout``: front position, the largest x + d/2 over granular particles that touch at least
   one other granular particle (a neighbour closer than h), so isolated particles thrown ahead
   do not decide it; ``height``: the largest y + d/2 over the same particles;
-- ``max_speed`` over granular particles; ``dt``; ``imbalance`` of the decomposition.
+- ``max_speed`` over granular particles; ``dt``; ``imbalance`` of the decomposition;
+- for the guards (:mod:`psph.guards`): ``rho_max`` (the largest rho/rho0), ``in_walls`` (grains
+  whose centre lies more than d/2 beyond a wall face) and ``outside`` (grains more than h
+  below the floor's boundary particles: fallen off the floor).
 
 :func:`deposit_extent`, the front and top of the connected deposit, is the stricter rule the
 validation uses and the run summary prints at the end (docs/validation.md).
@@ -28,23 +31,44 @@ FIELDS = {
     "max_speed": ("m/s", "largest granular speed"),
     "dt": ("s", "time step"),
     "imbalance": ("-", "max over mean of the per-rank work (1 = balanced)"),
+    "rho_max": ("-", "largest granular density over rho0"),
+    "in_walls": ("-", "granular particles whose centre is more than d/2 beyond a wall face"),
+    "outside": ("-", "granular particles more than h below the floor's boundary particles "
+                     "(fallen off the floor's end)"),
 }
 
 
 @nb.njit(cache=True)
-def local_reductions(n_owned, kind, m, x, v, nnb, sums, maxes):
-    """Fill ``sums`` = (sum m y, sum m |v|^2) and ``maxes`` = (front x, top y, max speed)."""
-    sums[0] = 0.0
-    sums[1] = 0.0
+def beyond_faces(x, y, faces, tol):
+    """Whether the point (x, y) lies more than ``tol`` beyond a wall face: below the floor's
+    face y = 0 over its x-range, or outside a side wall's face below the walls' top
+    (``faces`` as :meth:`psph.physics.wall_faces.WallFaces.params`)."""
+    if y < -tol and faces[0] <= x <= faces[1]:
+        return True
+    if y < faces[4] and (x < faces[2] - tol or x > faces[3] + tol):
+        return True
+    return False
+
+
+@nb.njit(cache=True)
+def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, sums, maxes):
+    """Fill ``sums`` = (sum m y, sum m |v|^2, grains beyond a face by more than ``tol``,
+    grains below ``y_out``) and ``maxes`` = (front x, top y, max speed, max rho)."""
+    sums[:] = 0.0
     maxes[0] = -1e300
     maxes[1] = -1e300
     maxes[2] = 0.0
+    maxes[3] = 0.0
     for i in range(n_owned):
         if kind[i] != 0:
             continue
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
         sums[0] += m[i] * x[i, 1]
         sums[1] += m[i] * sp2
+        if beyond_faces(x[i, 0], x[i, 1], faces, tol):
+            sums[2] += 1.0
+        if x[i, 1] < y_out:
+            sums[3] += 1.0
         if nnb[i] > 0:
             if x[i, 0] > maxes[0]:
                 maxes[0] = x[i, 0]
@@ -53,6 +77,14 @@ def local_reductions(n_owned, kind, m, x, v, nnb, sums, maxes):
         sp = np.sqrt(sp2)
         if sp > maxes[2]:
             maxes[2] = sp
+        if rho[i] > maxes[3]:
+            maxes[3] = rho[i]
+
+
+def outside_level(cfg) -> float:
+    """The level below which a grain has left the domain: h below the floor's boundary
+    particles, y = -(wall_layers d + h)."""
+    return -(cfg.scene.wall_layers * cfg.sph.d + cfg.h)
 
 
 class Diagnostics:
@@ -68,8 +100,10 @@ class Diagnostics:
 
     def __init__(self, sim, my0: float | None = None):
         self.sim = sim
-        self._sums = np.zeros(2)
-        self._maxes = np.zeros(3)
+        self._sums = np.zeros(4)
+        self._maxes = np.zeros(4)
+        self._faces = np.array(sim.physics.faces.true_faces)
+        self._y_out = outside_level(sim.cfg)
         self.records = {k: [] for k in FIELDS}
         self.n_flushed = 0
         self.my0 = my0
@@ -81,7 +115,8 @@ class Diagnostics:
         """Reduce the current state; return one record (a dict over FIELDS)."""
         sim = self.sim
         p = sim.parts
-        local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.nnb, self._sums, self._maxes)
+        local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.rho, p.nnb, self._faces,
+                         0.5 * sim.cfg.sph.d, self._y_out, self._sums, self._maxes)
         self._gsum = sim.dist.sum_array(self._sums)
         gmax = sim.dist.max_array(self._maxes)
         half = 0.5 * sim.cfg.sph.d
@@ -92,6 +127,8 @@ class Diagnostics:
             "Ep": self._gsum[0] / my0,
             "runout": gmax[0] + half, "height": gmax[1] + half,
             "max_speed": gmax[2], "dt": sim.dt, "imbalance": sim.dist.imbalance,
+            "rho_max": gmax[3] / sim.cfg.rho0, "in_walls": int(self._gsum[2]),
+            "outside": int(self._gsum[3]),
         }
 
     def record(self) -> dict:
@@ -132,6 +169,7 @@ def deposit_extent(x, d, reach=1.5):
     tuple of float
         (front, top), m.
     """
+    x = x[np.isfinite(x).all(axis=1)]
     above = np.flatnonzero(x[:, 1] >= 0.0)
     if len(above) == 0:         # every grain has left over the floor's end
         return float("nan"), float("nan")

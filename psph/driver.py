@@ -188,6 +188,9 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     next_snap = (math.floor(sim.tb / snap_every + 1e-9) + 1) * snap_every
     stopper = StopRequest(sim, walltime_s, t_start)
     dt_rest = sim.cfl_dt(0.0)
+    gran = sim.parts.owned("kind") == 0
+    e0 = guards.initial_energy(cfg, float(dist.sum_array(
+        np.array([sim.parts.owned("m")[gran].sum()]))[0]), diag.my0)
     tripped = None
     while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
         stopper.poll()
@@ -197,7 +200,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         done_snap = sim.tb >= next_snap - eps
         if (sim.step_count % cfg.time.diag_every == 0) or done_snap:
             sim.timers.reset_clock()
-            tripped = guards.check(diag.record(), cfg, dt_rest)
+            tripped = guards.check(diag.record(), cfg, dt_rest, n_gran, e0)
             sim.timers.lap("diagnostics")
             if tripped:
                 break
@@ -222,7 +225,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     # a guard's last snapshot is written only where the state is still finite
     guard_snapshot = bool(tripped) and tripped[0] != "non-finite state"
     if tripped:
-        pid, gx, gy = guards.offender(sim)
+        pid, gx, gy = guards.offender(sim, tripped[0])
         if dist.rank == 0:
             print(f"psph: error: guard '{tripped[0]}' stopped the run at step "
                   f"{sim.step_count} (t_b = {sim.tb:.4g}): {tripped[1]}; first offending "
@@ -271,10 +274,10 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "deposit": (front, top),
         # the deposit's front within 2 d of the floor's end: its runout is capped there
         "at_floor_end": ("right" not in cfg.scene.walls
-                         and front >= sim.walls[1] - 2.0 * cfg.sph.d),
+                         and front >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
     }
     if dist.rank == 0 and summary["at_floor_end"]:
-        print(f"psph: warning: the deposit reaches the floor's end (x = {sim.walls[1]:.4g} m), "
+        print(f"psph: warning: the deposit reaches the floor's end (x = {sim.physics.faces.true_faces.floor_hi:.4g} m), "
               f"so its runout is capped there: lengthen scene.floor_length",
               file=sys.stderr, flush=True)
     if dist.rank == 0 and not quiet and not tripped:

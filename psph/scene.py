@@ -31,8 +31,8 @@ class Scene:
     ids, kind : ndarray
         Global ids (0..N-1, granular first) and kinds.
     values : dict
-        Initial fields by name (``x``, ``m``, ``rho``, ``s``; the others start from the
-        registry's rules, :meth:`psph.particles.Particles.set_owned`).
+        Initial fields by name (``x``, ``m``, ``rho``, ``s``, and ``v`` for a column given
+        an initial velocity; the others start from the registry's rules, :meth:`psph.particles.Particles.set_owned`).
     mass : float
         Particle mass per unit thickness, kg/m.
     """
@@ -171,6 +171,10 @@ def build(cfg: Config) -> Scene:
     s = np.zeros((n, 3))
     s[:len(col)] = initial_deviator(cfg, col)
     values = {"x": pos, "m": np.full(n, mass), "rho": initial_density(cfg, pos), "s": s}
+    if sc.velocity_x or sc.velocity_y:
+        v = np.zeros((n, 2))
+        v[:len(col)] = (sc.velocity_x, sc.velocity_y)
+        values["v"] = v
     kind = np.concatenate([np.full(len(col), GRANULAR, np.int8),
                            np.full(len(bnd), BOUNDARY, np.int8)])
     return Scene(ids=np.arange(n, dtype=np.int64), kind=kind, values=values, mass=mass)

@@ -41,7 +41,7 @@ fi
 pip() { .venv/bin/python -m pip -q --disable-pip-version-check "$@"; }
 
 pip install "setuptools>=77" wheel "Cython>=3" pkgconfig "numpy>=1.26" \
-  "numba>=0.60" "pytest>=7" "pytest-mpi>=0.6" "matplotlib>=3.7"
+  "numba>=0.60" "pytest>=7" "pytest-mpi>=0.6" "hypothesis>=6.100" "matplotlib>=3.7"
 
 if ! .venv/bin/python -c 'from mpi4py import MPI; MPI.Get_library_version()' 2>/dev/null; then
   log "building mpi4py against the system MPICH (about 2 minutes)"

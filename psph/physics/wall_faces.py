@@ -8,8 +8,15 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..keys import Key
 from ..scene import side_wall_rows
 from .component import Component
+
+KEYS = {
+    "scene.wall_faces": Key(True, bool, "-",
+                            "keep grains inside the wall faces (D19); false leaves the walls "
+                            "to the boundary particles alone, as in the paper"),
+}
 
 
 class Faces(NamedTuple):
@@ -42,13 +49,27 @@ def faces_of(cfg) -> Faces:
                  sc.length if "right" in walls else np.inf, top)
 
 
+#: Faces no point is ever beyond (an empty floor range, no side walls): the rule is off.
+NO_FACES = Faces(np.inf, -np.inf, -np.inf, np.inf, -np.inf)
+
+
 class WallFaces(Component):
     """The faces of the scene's walls.  Their rule runs inside the Verlet update
     (:func:`psph.integrator.verlet`), fused into its loop: a per-particle call there costs
-    ten times the loop itself (measured with numba 0.60; docs/architecture.md)."""
+    ten times the loop itself (measured with numba 0.60; docs/architecture.md).  With
+    ``scene.wall_faces = false`` the rule is given :data:`NO_FACES` and does nothing; the
+    guard on grains inside the walls (:mod:`psph.guards`) still reads the true faces."""
 
     name = "wall faces"
+    KEYS = KEYS
+    uses = tuple(KEYS)
+
+    def __init__(self, cfg):
+        #: the scene's faces, whether or not the rule keeps grains inside them
+        self.true_faces = faces_of(cfg)
+        super().__init__(cfg)
 
     def params(self, cfg) -> np.ndarray:
-        """The faces as the array (floor_lo, floor_hi, left, right, top) of the Verlet pass."""
-        return np.array(faces_of(cfg))
+        """The faces as the array (floor_lo, floor_hi, left, right, top) of the Verlet pass
+        (:data:`NO_FACES` when the rule is off)."""
+        return np.array(self.true_faces if cfg.scene.wall_faces else NO_FACES)
