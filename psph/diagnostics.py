@@ -10,8 +10,9 @@
   whose centre lies more than d/2 beyond a wall face) and ``outside`` (grains more than h
   below the floor's boundary particles: fallen off the floor).
 
-:func:`deposit_extent`, the front and top of the connected deposit, is the stricter rule the
-validation uses and the run summary prints at the end (docs/validation.md).
+:func:`deposit_extent`, the front and top of the connected deposit (:func:`connected_deposit`),
+is the stricter rule the validation uses and the run summary prints at the end
+(docs/validation.md).
 """
 from __future__ import annotations
 
@@ -36,6 +37,61 @@ FIELDS = {
     "outside": ("-", "granular particles more than h below the floor's boundary particles "
                      "(fallen off the floor's end)"),
 }
+
+#: The scene's named boundaries and their numbers in :func:`wall_of`.
+WALLS = ("floor", "left", "right")
+
+
+def layout(cfg) -> dict[str, tuple[str, str, int]]:
+    """Every diagnostics dataset of a run: name -> (units, description, components; 0 for a
+    scalar).  The scalars of :data:`FIELDS`, then ``force/<wall>`` for each wall the scene
+    has."""
+    out = {k: (u, doc, 0) for k, (u, doc) in FIELDS.items()}
+    for w in WALLS:
+        if w in cfg.scene.walls:
+            out[f"force/{w}"] = ("N/m", f"force per unit width (x, y) that the granular "
+                                 f"material exerts on the {w}, from the momentum equation's "
+                                 f"pair forces", 2)
+    return out
+
+
+@nb.njit(cache=True)
+def wall_of(x, y):
+    """Which wall a boundary particle at (x, y) belongs to: 0 the floor (y < 0, its corners
+    included), 1 the left wall (x < 0), 2 the right wall."""
+    if y < 0.0:
+        return 0
+    return 1 if x < 0.0 else 2
+
+
+@nb.njit(cache=True)
+def wall_pairs(n_owned, kind, x, offsets, nbr, fw, wall, out):
+    """``out`` = ``fw`` on the list entries (i, j) of owned granular i and a boundary j of
+    ``wall``, 0 elsewhere: the momentum pass over it gives each grain's acceleration by that
+    wall's particles alone (plus gravity)."""
+    out[:] = 0.0
+    for i in range(n_owned):
+        if kind[i] != 0:
+            continue
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            if kind[j] != 0 and wall_of(x[j, 0], x[j, 1]) == wall:
+                out[k] = fw[k]
+
+
+@nb.njit(cache=True)
+def reaction(n_owned, kind, m, acc, grav, out, c):
+    """out[c:c+2] = -sum_i m_i (a_i - g) over owned granular i: the force that the grains
+    exert on the particles whose pair terms alone made ``acc`` (action equals reaction: the
+    pair terms of (18) are antisymmetric)."""
+    fx = 0.0
+    fy = 0.0
+    for i in range(n_owned):
+        if kind[i] == 0:
+            fx -= m[i] * acc[i, 0]
+            fy -= m[i] * (acc[i, 1] - grav)
+    out[c] = fx
+    out[c + 1] = fy
 
 
 @nb.njit(cache=True)
@@ -100,11 +156,14 @@ class Diagnostics:
 
     def __init__(self, sim, my0: float | None = None):
         self.sim = sim
-        self._sums = np.zeros(4)
+        self.walls = [(w, WALLS.index(w)) for w in WALLS if w in sim.cfg.scene.walls]
+        self._sums = np.zeros(4 + 2 * len(self.walls))
         self._maxes = np.zeros(4)
+        self._fw = np.zeros(0)
+        self._acc = np.zeros((0, 2))
         self._faces = np.array(sim.physics.faces.true_faces)
         self._y_out = outside_level(sim.cfg)
-        self.records = {k: [] for k in FIELDS}
+        self.records = {k: [] for k in layout(sim.cfg)}
         self.n_flushed = 0
         self.my0 = my0
         if my0 is None:
@@ -117,6 +176,7 @@ class Diagnostics:
         p = sim.parts
         local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.rho, p.nnb, self._faces,
                          0.5 * sim.cfg.sph.d, self._y_out, self._sums, self._maxes)
+        self._wall_forces()
         self._gsum = sim.dist.sum_array(self._sums)
         gmax = sim.dist.max_array(self._maxes)
         half = 0.5 * sim.cfg.sph.d
@@ -129,7 +189,25 @@ class Diagnostics:
             "max_speed": gmax[2], "dt": sim.dt, "imbalance": sim.dist.imbalance,
             "rho_max": gmax[3] / sim.cfg.rho0, "in_walls": int(self._gsum[2]),
             "outside": int(self._gsum[3]),
+            **{f"force/{w}": self._gsum[4 + 2 * c: 6 + 2 * c].copy()
+               for c, (w, _) in enumerate(self.walls)},
         }
+
+    def _wall_forces(self) -> None:
+        """This rank's share of each wall's force into ``_sums[4:]``: the momentum pass run
+        over each wall's list entries alone (:func:`wall_pairs`), its reaction summed."""
+        sim = self.sim
+        p, nl = sim.parts, sim.nlist
+        if not self.walls:
+            return
+        if len(self._fw) < len(nl.fw):
+            self._fw = np.zeros(len(nl.fw))
+        if len(self._acc) < p.n:
+            self._acc = np.zeros((p.capacity, 2))
+        for c, (_, wall) in enumerate(self.walls):
+            wall_pairs(p.n_owned, p.kind, p.x, nl.offsets, nl.nbr, nl.fw, wall, self._fw)
+            sim.momentum_pass(self._fw, self._acc)
+            reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav, self._sums, 4 + 2 * c)
 
     def record(self) -> dict:
         """Bring the derived fields up to date with the state, measure, append a record."""
@@ -147,18 +225,17 @@ class Diagnostics:
         return out
 
 
-def deposit_extent(x, d, reach=1.5):
-    """Front and top of the connected deposit: max x + d/2 and max y + d/2 over the granular
-    particles linked to the one nearest the wall's foot (x = 0, y = 0) by a chain of
-    neighbours closer than reach * d.
+def connected_deposit(x, d, reach=1.5) -> np.ndarray:
+    """Mask of the granular particles in the connected deposit: those linked to the one
+    nearest the wall's foot (x = 0, y = 0) by a chain of neighbours closer than reach * d.
 
-    Grains thrown ahead or up, alone or in small groups not in contact with the body, do not
-    count.  Run once at the end (a Python walk over the particles), not in the time step.
+    Grains thrown ahead or up, alone or in small groups not in contact with the body, are
+    left out.  Run once at the end (a Python walk over the particles), not in the time step.
 
     Parameters
     ----------
     x : ndarray
-        Granular positions, shape (N, 2), m.
+        Granular positions, shape (N, 2), m (non-finite rows are never in the deposit).
     d : float
         Particle diameter, m.
     reach : float
@@ -166,20 +243,21 @@ def deposit_extent(x, d, reach=1.5):
 
     Returns
     -------
-    tuple of float
-        (front, top), m.
+    ndarray of bool
+        Shape (N,); all False when no grain is left above the floor.
     """
-    x = x[np.isfinite(x).all(axis=1)]
-    above = np.flatnonzero(x[:, 1] >= 0.0)
-    if len(above) == 0:         # every grain has left over the floor's end
-        return float("nan"), float("nan")
-    r = reach * d
-    cell = np.floor(x / r).astype(np.int64)
-    buckets = {}
-    for i, (cx, cy) in enumerate(cell):
-        buckets.setdefault((cx, cy), []).append(i)
-    start = int(above[np.argmin(x[above, 0] + x[above, 1])])
     seen = np.zeros(len(x), bool)
+    finite = np.isfinite(x).all(axis=1)
+    above = np.flatnonzero(finite & (x[:, 1] >= 0.0))
+    if len(above) == 0:         # every grain has left over the floor's end
+        return seen
+    r = reach * d
+    cell = np.zeros(x.shape, np.int64)
+    cell[finite] = np.floor(x[finite] / r).astype(np.int64)
+    buckets = {}
+    for i in np.flatnonzero(finite):
+        buckets.setdefault((cell[i, 0], cell[i, 1]), []).append(i)
+    start = int(above[np.argmin(x[above, 0] + x[above, 1])])
     seen[start] = True
     stack = [start]
     while stack:
@@ -191,4 +269,13 @@ def deposit_extent(x, d, reach=1.5):
                     if not seen[j] and (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 < r * r:
                         seen[j] = True
                         stack.append(j)
+    return seen
+
+
+def deposit_extent(x, d, reach=1.5):
+    """Front and top of the connected deposit (:func:`connected_deposit`): max x + d/2 and
+    max y + d/2 over its particles, m; NaN when no grain is left above the floor."""
+    seen = connected_deposit(x, d, reach)
+    if not seen.any():
+        return float("nan"), float("nan")
     return float(x[seen, 0].max() + 0.5 * d), float(x[seen, 1].max() + 0.5 * d)

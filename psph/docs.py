@@ -60,9 +60,10 @@ column):
 DIAG_HEAD = """
 ## `/diagnostics/<name>`
 
-1-D datasets of equal length, one entry every `time.diag_every` steps and at each
-snapshot, appended to the file with each snapshot. The group attribute `records` counts the
-entries written whole; `psph.io.read_diagnostics(f)` returns those:
+Datasets of equal length (1-D, or (n, 2) for the forces in the subgroup `force/`), one entry
+every `time.diag_every` steps and at each snapshot, appended to the file with each snapshot.
+The group attribute `records` counts the entries written whole; `psph.io.read_diagnostics(f)`
+returns those, by name (`force/floor`, ...):
 
 | name | units | meaning |
 |---|---|---|
@@ -138,6 +139,11 @@ def output_page() -> str:
         shape = "(N,)" if f.ncomp == 0 else f"(N, {f.ncomp})"
         rows.append(f"| `{name}` | {shape} | {f.dtype} | {f.unit} | {f.doc} | {f.needed_by} |")
     diag = [f"| `{k}` | {u} | {doc} |" for k, (u, doc) in DIAG_FIELDS.items()]
+    diag.append("| `force/<wall>` | N/m | (n, 2): force per unit width (x, y) that the "
+                "granular material exerts on the wall (`floor`, `left`, `right`: those the "
+                "scene has), from the momentum equation's pair forces, summed over the grains "
+                "that touch it; action equals reaction, so at rest the floor carries the "
+                "weight sum m g |")
     return OUTPUT_HEAD + "\n".join(rows) + "\n" + DIAG_HEAD + "\n".join(diag) + "\n" + DIAG_TAIL
 
 

@@ -13,6 +13,7 @@ from . import scene as scene_mod
 from .config import Config
 from .decomposition import Distributor
 from .diagnostics import Diagnostics, deposit_extent
+from .diagnostics import layout as diag_layout
 from .fields import FIELDS
 from .integrator import PHASES, Simulation
 from .io import Output, complete_snapshots
@@ -170,7 +171,8 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     say(f"psph: {n_gran} granular + {n_total - n_gran} boundary particles on {dist.size} "
         f"rank(s); d = {cfg.sph.d:g} m, h = {cfg.h:g} m, Cs = {cfg.sph.cs:g} m/s, "
         f"dt = {sim.dt:.3g} s, t_b end = {cfg.time.tb_end:g}")
-    out = Output(output_path, dist, cfg.to_toml(), diag.my0, append=append) if output_path else None
+    out = (Output(output_path, dist, cfg.to_toml(), diag.my0, append=append,
+                  diagnostics=diag_layout(cfg)) if output_path else None)
     if append:
         out.f.attrs["config"] = cfg.to_toml()
         out.truncate_after(sim.step_count)

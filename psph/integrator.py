@@ -200,10 +200,10 @@ class Simulation:
 
     # ---------------------------------------------------------------- physics
     def refresh_derived(self) -> None:
-        """Fill the derived fields (kernel values, summation density, P, neighbour counts) of
-        the current state without advancing it, for output and diagnostics at the start."""
+        """Fill the derived fields (kernel values, summation density, volumes, P, neighbour
+        counts) of the current state without advancing it, for output and diagnostics."""
         self._pair_pass()
-        self.physics.model.pressures(self.parts)
+        self.physics.model.volumes_and_pressures(self.parts)
 
     def _pair_pass(self) -> None:
         """Kernel values of every list entry and the density (or its rate), one sweep."""
@@ -224,11 +224,18 @@ class Simulation:
         ph.model.stress(self)
         ph.wall_stress.apply(self)
         tm.lap("stress")
-        ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
-                         nl.offsets, nl.nbr, nl.fw, self.momentum, p.acc)
+        self.momentum_pass(nl.fw, p.acc)
         for force in ph.body_forces:
             force.apply(self)
         tm.lap("acceleration")
+
+    def momentum_pass(self, fw: np.ndarray, acc: np.ndarray) -> None:
+        """The momentum equation (18) of the owned particles into ``acc``, over the list
+        entries where ``fw`` (the gradient kernel's W'/r) is non-zero: ``nlist.fw`` for the
+        step; a wall's entries alone for the force on it (psph.diagnostics)."""
+        p, nl = self.parts, self.nlist
+        ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
+                         nl.offsets, nl.nbr, fw, self.momentum, acc)
 
     def step(self) -> None:
         """Advance one time step."""

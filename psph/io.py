@@ -70,9 +70,12 @@ class Output:
         Resolved TOML stored as the ``config`` attribute.
     """
 
-    def __init__(self, path: str, dist, config_text: str, my0: float, append: bool = False):
+    def __init__(self, path: str, dist, config_text: str, my0: float, append: bool = False,
+                 diagnostics: dict | None = None):
         self.path = path
         self.dist = dist
+        #: the diagnostics datasets: name -> (units, description, components)
+        self.diag = diagnostics or {k: (u, doc, 0) for k, (u, doc) in DIAG_FIELDS.items()}
         if append:
             self.f = h5py.File(path, "r+", driver="mpio", comm=dist.comm)
             return
@@ -83,8 +86,10 @@ class Output:
         self.f.attrs["my0"] = my0
         self.f.create_group("snapshots")
         g = self.f.create_group("diagnostics")
-        for name, (units, doc) in DIAG_FIELDS.items():
-            ds = g.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(1024,),
+        for name, (units, doc, ncomp) in self.diag.items():
+            tail = (ncomp,) if ncomp else ()
+            ds = g.create_dataset(name, shape=(0, *tail), maxshape=(None, *tail),
+                                  chunks=(1024, *tail),
                                   dtype="int64" if name == "step" else "float64")
             ds.attrs["units"] = units
             ds.attrs["description"] = doc
@@ -134,8 +139,8 @@ class Output:
                 del snaps[name]
         g = self.f["diagnostics"]
         keep = int(np.searchsorted(read_diagnostics(self.f)["step"], step, side="right"))
-        for name in DIAG_FIELDS:
-            g[name].resize((keep,))
+        for name in self.diag:
+            g[name].resize(keep, axis=0)
         g.attrs["records"] = keep
         self.f.flush()
 
@@ -146,10 +151,10 @@ class Output:
             return
         g = self.f["diagnostics"]
         n0 = int(g.attrs["records"])
-        for name in DIAG_FIELDS:
-            g[name].resize((n0 + k,))
+        for name in self.diag:
+            g[name].resize(n0 + k, axis=0)
         if self.dist.rank == 0:
-            for name in DIAG_FIELDS:
+            for name in self.diag:
                 g[name][n0:n0 + k] = recs[name]
         self.f.flush()
         # the records count only now, as a snapshot counts only once marked complete
@@ -217,12 +222,22 @@ def read_diagnostics(f) -> dict[str, np.ndarray]:
     Returns
     -------
     dict
-        name -> 1-D array of the first ``records`` entries (a file from before the attribute:
-        the length of the shortest dataset).
+        name -> array of the first ``records`` entries (a file from before the attribute:
+        the length of the shortest dataset); ``force/<wall>`` arrays are (n, 2).
     """
     g = f["diagnostics"]
-    n = int(g.attrs["records"]) if "records" in g.attrs else min(g[k].shape[0] for k in g)
-    return {k: g[k][:n] for k in g}
+    names = diagnostic_names(f)
+    n = int(g.attrs["records"]) if "records" in g.attrs else min(g[k].shape[0] for k in names)
+    return {k: g[k][:n] for k in names}
+
+
+def diagnostic_names(f) -> list[str]:
+    """Names of every dataset under ``/diagnostics`` of an open file, ``force/<wall>``
+    included, in HDF5's order."""
+    names = []
+    f["diagnostics"].visititems(
+        lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
+    return names
 
 
 def is_complete(group) -> bool:

@@ -2,7 +2,9 @@
 
 Writes, for each chosen snapshot, the particles coloured by speed and by pressure
 (``RUN-NNNNNN-speed.png``, ``RUN-NNNNNN-pressure.png``) and, for the run, E_p and 10 E_k
-against t_b (``RUN-energy.png``, the paper's Fig. 3).  Default snapshots: first, middle, last.
+against t_b (``RUN-energy.png``, the paper's Fig. 3) and the force on each wall against t_b
+(``RUN-forces.png``, from ``/diagnostics/force/<wall>``).  Default snapshots: first, middle,
+last.
 """
 from __future__ import annotations
 
@@ -66,6 +68,28 @@ def plot_energy(f, stem: str, outdir: str) -> str:
     return out
 
 
+def plot_forces(f, stem: str, outdir: str) -> str | None:
+    """The x and y force per unit width on each wall against t_b; None without walls."""
+    d = read_diagnostics(f)
+    walls = sorted(k for k in d if k.startswith("force/"))
+    if not walls:
+        return None
+    plt = _mpl()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), sharex=True)
+    for k in walls:
+        for c, ax in enumerate(axes):
+            ax.plot(d["tb"], d[k][:, c], label=k.split("/", 1)[1])
+    for c, ax in enumerate(axes):
+        ax.set(xlabel="$t_b$", ylabel=f"$F_{'xy'[c]}$ (N/m)",
+               title=f"{stem}: force on the walls, {'xy'[c]}")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    out = os.path.join(outdir, f"{stem}-forces.png")
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
 def main(argv=None) -> int:
     """Entry point; returns the exit status."""
     ap = argparse.ArgumentParser(prog="python -m psph.plot", description=__doc__.split("\n")[0])
@@ -94,6 +118,9 @@ def main(argv=None) -> int:
             print(f"psph.plot: error: {args.run} holds {len(names)} snapshots", file=sys.stderr)
             return 2
         written = [plot_energy(f, stem, outdir)]
+        forces = plot_forces(f, stem, outdir)
+        if forces:
+            written.append(forces)
         for name in chosen:
             written += plot_snapshot(f, name, stem, outdir)
     for w in written:

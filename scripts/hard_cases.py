@@ -264,12 +264,11 @@ def thrown_at_wall(wall: str) -> Callable:
 
 def strips_8(workdir):
     """8 strips on this machine's cores (oversubscribed), bitwise equal to 1 rank after 1000
-    steps, with strips that hold no grains and then fill: the column is thrown along a 3 m
-    floor at 4 m/s, so the strips over the bare floor start empty of grains, and the strips
-    rebalance only when the imbalance passes 2."""
-    sets = ["sph.d=2.5e-3", "sph.cs=20.0", "scene.velocity_x=4.0", "scene.floor_length=3.0",
-            "time.max_steps=1000",
-            "time.tb_end=100", "output.snapshot_every_tb=0.04", "time.diag_every=50",
+    steps, with strips that empty and strips that fill: the column is thrown up and along a
+    3 m floor at (4, 2) m/s, so its first strip loses all its grains and strips over the bare
+    floor get their first; the strips rebalance only when the imbalance passes 2."""
+    sets = ["sph.d=2.5e-3", "sph.cs=20.0", "scene.velocity_x=4.0", "scene.velocity_y=2.0",
+            "scene.floor_length=3.0", "time.max_steps=1000", "time.tb_end=100", "output.snapshot_every_tb=0.04", "time.diag_every=50",
             "parallel.rebalance_threshold=2.0"]
     one = psph(workdir, "strips_1", sets, ranks=1)
     eight = psph(workdir, "strips_8", sets, ranks=8)
@@ -287,7 +286,7 @@ def strips_8(workdir):
             f"filled: {filled}")
     if one.guard_line() or eight.guard_line():
         return Outcome(False, f"{one.diagnosis() or eight.diagnosis()}; {figs}")
-    return Outcome(same and filled, figs)
+    return Outcome(same and emptied and filled, figs)
 
 
 def courant_09(workdir):

@@ -67,7 +67,8 @@ def test_short_run_writes_the_layout(tmp_path):
             assert g[name].shape == shape and g[name].dtype == dtype
         assert g.attrs["tb"] == pytest.approx(0.1, abs=0.01) and g.attrs["step"] > 0
         assert sorted(g["id"][:]) == list(range(n))
-        lengths = {f["diagnostics"][k].shape[0] for k in f["diagnostics"]}
+        from psph.io import diagnostic_names
+        lengths = {f["diagnostics"][k].shape[0] for k in diagnostic_names(f)}
         assert len(lengths) == 1 and lengths == {f["diagnostics"].attrs["records"]} and \
             lengths.pop() > 2
         for k in ["step", "time", "tb", "Ek", "Ep", "runout", "height", "max_speed", "dt"]:

@@ -11,6 +11,8 @@ import h5py
 import numpy as np
 import pytest
 
+from psph.io import diagnostic_names
+
 from test_cli import MPIRUN, ROOT, psph
 
 SCENE = ["--quiet", "--set", "sph.d=2.5e-3", "--set", "sph.cs=20.0", "--set", "time.tb_end=0.3",
@@ -28,7 +30,7 @@ def snapshots(path):
             order = np.argsort(g["id"][:])
             out[name] = {k: g[k][:][order] for k in g if k != "rank"}
             out[name]["attrs"] = (g.attrs["step"], g.attrs["time"])
-        diag = {k: f["diagnostics"][k][:] for k in f["diagnostics"]}
+        diag = {k: f["diagnostics"][k][:] for k in diagnostic_names(f)}
     return out, diag
 
 
@@ -179,7 +181,7 @@ def test_sigkill_leaves_a_readable_file(tmp_path, ranks, wait_for, extra):
         # during an append may leave the datasets longer, never shorter, than the count
         from psph.io import read_diagnostics
         records = f["diagnostics"].attrs["records"]
-        assert all(f["diagnostics"][k].shape[0] >= records for k in f["diagnostics"])
+        assert all(f["diagnostics"][k].shape[0] >= records for k in diagnostic_names(f))
         diag = read_diagnostics(f)
         assert {len(v) for v in diag.values()} == {records} and records >= len(names)
         assert np.all(np.diff(diag["step"]) > 0)

@@ -1,0 +1,111 @@
+"""Diagnostics: the forces on the walls (action equals reaction, static balance), the wall a
+boundary particle belongs to, and the layout of the diagnostics datasets."""
+import h5py
+import numpy as np
+import pytest
+
+from psph.config import load
+from psph.diagnostics import Diagnostics, layout, wall_of
+from psph.driver import initial_share, run
+from psph.integrator import Simulation
+from psph.io import read_diagnostics
+
+from conftest import serial_dist
+
+BOX = ['scene.walls=["left", "right", "floor"]', 'material.deviator="maxwell"']
+
+
+def make(*sets):
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", *sets])
+    dist = serial_dist()
+    return cfg, Simulation(cfg, dist, *initial_share(cfg, dist))
+
+
+def test_wall_of_follows_the_scene_geometry():
+    assert wall_of(0.01, -0.001) == 0        # under the floor's face
+    assert wall_of(-0.001, -0.001) == 0      # the corner belongs to the floor
+    assert wall_of(-0.001, 0.02) == 1        # behind the left wall's face
+    assert wall_of(0.101, 0.02) == 2         # behind the right wall's face
+
+
+def test_force_datasets_follow_the_walls_of_the_scene():
+    names = layout(load(None, []))
+    assert "force/floor" in names and "force/left" in names and "force/right" not in names
+    assert names["force/floor"][2] == 2 and names["force/floor"][0] == "N/m"
+    assert "force/right" in layout(load(None, BOX))
+
+
+@pytest.mark.parametrize("corr", ["none", "all"])
+def test_wall_forces_are_the_reaction_of_the_grains_momentum(corr):
+    # mid-collapse: sum_i m_i (a_i - g) over the grains = - (sum of the walls' forces), since
+    # the grain-grain pair terms cancel (action equals reaction)
+    cfg, sim = make(f'sph.gradient_correction="{corr}"')
+    for _ in range(300):
+        sim.step()
+    diag = Diagnostics(sim)
+    rec = diag.record()
+    p = sim.parts
+    acc = np.zeros((p.capacity, 2))
+    sim.momentum_pass(sim.nlist.fw, acc)
+    g = p.owned("kind") == 0
+    m = p.owned("m")[g][:, None]
+    net = (m * (acc[: p.n_owned][g] - [0.0, -cfg.scene.g])).sum(axis=0)
+    walls = rec["force/floor"] + rec["force/left"]
+    weight = float(m.sum()) * cfg.scene.g
+    np.testing.assert_allclose(net, -walls, atol=1e-9 * weight)
+    assert abs(walls[1]) > 0.3 * weight        # the floor carries a real load here
+
+
+def test_a_column_at_rest_in_a_box_weighs_on_the_floor():
+    # the floor's vertical force equals the weight per unit width sum m g within 1 % once
+    # the start-up oscillation has settled, and the side walls push equal and opposite
+    cfg, sim = make(*BOX)
+    diag = Diagnostics(sim)
+    g = sim.parts.owned("kind") == 0
+    weight = float(sim.parts.owned("m")[g].sum()) * cfg.scene.g
+    floor, left, right = [], [], []
+    while sim.tb < 4.5:
+        for _ in range(250):
+            sim.step()
+        if sim.tb > 3.0:
+            rec = diag.record()
+            floor.append(rec["force/floor"])
+            left.append(rec["force/left"])
+            right.append(rec["force/right"])
+    floor, left, right = map(np.array, (floor, left, right))
+    assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
+    assert np.abs(-floor[:, 1] / weight - 1.0).max() < 0.02
+    assert np.all(left[:, 0] < 0) and np.all(right[:, 0] > 0)     # pushed outwards
+    np.testing.assert_allclose(left[:, 0], -right[:, 0], rtol=0.01)
+
+
+SHORT = ["sph.d=2.5e-3", "sph.cs=20.0", "time.tb_end=0.3", "output.snapshot_every_tb=0.1"]
+
+
+def forces_of_a_run(dist, path):
+    run(load(None, SHORT), dist, str(path), quiet=True)
+    with h5py.File(path, "r") as f:
+        rec = read_diagnostics(f)
+        assert f["diagnostics/force/floor"].attrs["units"] == "N/m"
+    return rec
+
+
+def test_wall_forces_are_written(tmp_path):
+    rec = forces_of_a_run(serial_dist(), tmp_path / "f.h5")
+    assert rec["force/floor"].shape == (len(rec["step"]), 2)
+    assert np.all(rec["force/floor"][1:, 1] < 0)                  # the floor is pushed down
+    assert np.all(rec["force/left"][1:, 0] < 0)                   # the wall is pushed left
+
+
+@pytest.mark.mpi(min_size=2)
+def test_wall_forces_do_not_depend_on_the_ranks(tmp_path):
+    # the per-rank shares are summed in another order, so equal to rounding, not bitwise
+    from mpi4py import MPI
+
+    from psph.decomposition import Distributor
+    comm = MPI.COMM_WORLD
+    par = forces_of_a_run(Distributor(comm), comm.bcast(str(tmp_path / "par.h5")))
+    ser = forces_of_a_run(serial_dist(), tmp_path / f"ser{comm.rank}.h5")
+    for w in ("force/floor", "force/left"):
+        scale = np.abs(ser[w]).max()
+        np.testing.assert_allclose(par[w], ser[w], rtol=0, atol=1e-9 * scale)
