@@ -30,6 +30,7 @@ import h5py
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+PSPH = os.environ.get("PSPH_CMD", f"{sys.executable} -m psph").split()
 sys.path.insert(0, ROOT)
 
 from psph.diagnostics import connected_deposit  # noqa: E402
@@ -109,7 +110,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         path = args.out or os.path.join(tmp, "stopping.h5")
-        cmd = [sys.executable, "-m", "psph", "--quiet", "--overwrite", "--output", path,
+        cmd = [*PSPH, "--quiet", "--overwrite", "--output", path,
                "--set", f"time.tb_end={args.tb}", "--set", "output.snapshot_every_tb=0.5",
                "--set", "guards.outside=0.5"]
         if args.scene:

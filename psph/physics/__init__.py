@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ..keys import Key
 from . import density, drucker_prager, hypoplastic, kernel, maxwell, side_walls, wall_faces
-from . import wall_stress
+from . import wall_damping, wall_stress
 from .component import Component, StressModel
 
 #: material.model -> the stress-model components of that name; the first whose ``accepts``
@@ -26,7 +26,7 @@ DENSITIES = {"continuity": density.Continuity, "summation": density.Summation}
 WALL_STRESSES = {"mirror": wall_stress.Mirror, "pressure": wall_stress.PressureOnly}
 
 #: Body forces, each built when its ``accepts`` holds, applied after the momentum equation.
-BODY_FORCES: tuple[type[Component], ...] = (side_walls.SideWalls,)
+BODY_FORCES: tuple[type[Component], ...] = (side_walls.SideWalls, wall_damping.WallDamping)
 
 #: Components every run has.
 ALWAYS: tuple[type[Component], ...] = (kernel.CombinedKernel, wall_faces.WallFaces)
@@ -79,7 +79,7 @@ class Physics:
         The kernel, the density treatment, the stress model, the boundary particles' stress
         and the wall faces.
     body_forces : list of Component
-        Extra accelerations (side-wall friction), in order.
+        Extra accelerations (side-wall friction, wall damping), in order.
     """
 
     def __init__(self, cfg):

@@ -1,0 +1,71 @@
+"""Inelastic wall contact (D21): the velocity of a grain normal to a wall it touches is damped,
+as in the normal dashpot of a granular contact, so that grains landing on the floor or thrown
+at a wall do not bounce back almost elastically from the boundary particles' pressure."""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..keys import Key
+from .component import Component
+
+KEYS = {
+    "scene.wall_damping": Key(0.0, float, "-",
+                              "damping ratio zeta of a grain's velocity normal to a wall it "
+                              "touches: that velocity decays at the rate zeta Cs / d (D21); "
+                              "0 is off",
+                              lambda v: None if 0 <= v <= 1 else "must lie in [0, 1]"),
+}
+
+
+@nb.njit(cache=True)
+def damp_normal(n_owned, kind, x, v, faces, reach, rate, dt, acc):
+    """Damp the velocity normal to each wall face of the grains within ``reach`` of it (D21).
+
+    A grain whose centre lies within ``reach`` = h - d/2 of a face (so that it has that
+    wall's first row of boundary particles, d/2 behind the face, in its support) gets
+    a_n -= min(rate |u_n|, |u_n| / (2 dt)) sign(u_n) for its velocity u_n normal to the face,
+    towards the wall or away from it.  The cap lets one Verlet step
+    (v^{n+1} = v^{n-1} + 2 dt a^n) stop the normal motion but never reverse it.  ``faces``
+    as :meth:`psph.physics.wall_faces.WallFaces.params` (floor x-range, left and right faces,
+    the walls' top).
+    """
+    cap = 0.5 / dt
+    k = min(rate, cap)
+    for i in range(n_owned):
+        if kind[i] != 0:
+            continue
+        xi = x[i, 0]
+        yi = x[i, 1]
+        if yi < reach and faces[0] <= xi <= faces[1]:
+            acc[i, 1] -= k * v[i, 1]
+        if yi < faces[4] and (xi < faces[2] + reach or xi > faces[3] - reach):
+            acc[i, 0] -= k * v[i, 0]
+
+
+class WallDamping(Component):
+    """Chosen when ``scene.wall_damping`` > 0: a body force on the grains touching a wall."""
+
+    name = "wall damping"
+    KEYS = KEYS
+    uses = tuple(KEYS)
+
+    @classmethod
+    def accepts(cls, cfg) -> bool:
+        return cfg.scene.wall_damping > 0.0
+
+    def __init__(self, cfg):
+        super().__init__(cfg)
+        from .wall_faces import faces_of
+        self.faces = np.array(faces_of(cfg))
+
+    def params(self, cfg) -> tuple[float, float]:
+        # the contact's reach h - d/2 and the damping rate zeta Cs / d (D21)
+        return cfg.h - 0.5 * cfg.sph.d, cfg.scene.wall_damping * cfg.sph.cs / cfg.sph.d
+
+    def apply(self, sim) -> None:
+        """Add the damping to the owned granular particles' acceleration."""
+        p = sim.parts
+        reach, rate = self.prm
+        damp_normal(p.n_owned, p.kind, p.x, p.v, self.faces, reach, rate, sim.dt, p.acc)
+
