@@ -39,14 +39,20 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                      "fixed walls of boundary particles: 'left' at x = 0, 'right' at x = L0 "
                      "(a gate that is never removed), 'floor' at y = 0", _walls),
         "floor_length": Key(0.0, float, "m",
-                            "length of the floor from x = 0; 0 chooses "
-                            "L0*max(2 + 3*a^(2/3), 1 + 3*a), a = H0/L0",
+                            "length of the floor from x = 0 (without a left wall the floor "
+                            "reaches as far to the left of the column as to its right); 0 "
+                            "chooses L0*max(2 + 3*a^(2/3), 1 + 3*a), a = H0/L0",
                             nonneg),
         "lattice": Key("hex", str, "-", "initial particle lattice", None,
                        ("square", "hex")),
         "wall_layers": Key(2, int, "-", "layers of boundary particles in each wall",
                            lambda v: None if 1 <= v <= 6 else "must lie in 1..6"),
         "g": Key(9.81, float, "m/s^2", "gravitational acceleration", positive),
+        "outflow": Key(False, bool, "-",
+                       "an open domain: grains that fall off the floor's ends (more than "
+                       "h - skin/2 below its boundary particles) are removed at the next "
+                       "neighbour-list rebuild and counted in /diagnostics/outflow; false: the "
+                       "guard 'material left the domain' stops the run instead"),
         "velocity_x": Key(0.0, float, "m/s", "initial velocity of the column along x "
                           "(a column thrown at a wall; 0: released at rest)"),
         "velocity_y": Key(0.0, float, "m/s", "initial velocity of the column along y"),
@@ -343,7 +349,8 @@ def particle_count(cfg: Config) -> float:
     rows = sc.height / d if sc.lattice == "square" else sc.height / (d * math.sqrt(3.0) / 2.0)
     granular = (sc.length / d) * max(1.0, rows)
     walls = sum(w in sc.walls for w in ("left", "right"))
-    boundary = sc.wall_layers * (max(cfg.floor_length, sc.length) / d + 2 * sc.wall_layers
+    free = 2.0 if "left" not in sc.walls else 1.0
+    boundary = sc.wall_layers * (free * max(cfg.floor_length, sc.length) / d + 2 * sc.wall_layers
                                  + walls * 1.2 * sc.height / d)
     return float(granular + boundary)
 

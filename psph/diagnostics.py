@@ -7,8 +7,9 @@
   do not decide it; ``height``: the largest y + d/2 over the same particles;
 - ``max_speed`` over granular particles; ``dt``; ``imbalance`` of the decomposition;
 - for the guards (:mod:`psph.guards`): ``rho_max`` (the largest rho/rho0), ``in_walls`` (grains
-  whose centre lies more than d/2 beyond a wall face) and ``outside`` (grains more than h
-  below the floor's boundary particles: fallen off the floor).
+  whose centre lies more than d/2 beyond a wall face) and ``outside`` (grains below
+  :func:`outside_level`: fallen off the floor); ``outflow``, the grains removed so far from
+  an open domain.
 
 :func:`deposit_extent`, the front and top of the connected deposit (:func:`connected_deposit`),
 is the stricter rule the validation uses and the run summary prints at the end
@@ -34,8 +35,10 @@ FIELDS = {
     "imbalance": ("-", "max over mean of the per-rank work (1 = balanced)"),
     "rho_max": ("-", "largest granular density over rho0"),
     "in_walls": ("-", "granular particles whose centre is more than d/2 beyond a wall face"),
-    "outside": ("-", "granular particles more than h below the floor's boundary particles "
-                     "(fallen off the floor's end)"),
+    "outside": ("-", "granular particles below the domain, more than h - skin/2 below the "
+                     "bottom of the floor's boundary particles (fallen off the floor's end)"),
+    "outflow": ("-", "granular particles removed from an open domain so far "
+                     "(scene.outflow; cumulative)"),
 }
 
 #: The scene's named boundaries and their numbers in :func:`wall_of`.
@@ -138,9 +141,11 @@ def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, sums, 
 
 
 def outside_level(cfg) -> float:
-    """The level below which a grain has left the domain: h below the floor's boundary
-    particles, y = -(wall_layers d + h)."""
-    return -(cfg.scene.wall_layers * cfg.sph.d + cfg.h)
+    """The level below which a grain has left the domain: y = -(wall_layers d + h) + skin/2,
+    h less half the list's skin below the bottom of the floor's boundary particles.  A grain
+    below it is removed at the next list rebuild in an open domain (``scene.outflow``), before
+    it has moved another skin/2: no grain is ever more than h below the floor's bottom."""
+    return -(cfg.scene.wall_layers * cfg.sph.d + cfg.h) + 0.5 * cfg.sph.skin_over_d * cfg.sph.d
 
 
 class Diagnostics:
@@ -157,7 +162,7 @@ class Diagnostics:
     def __init__(self, sim, my0: float | None = None):
         self.sim = sim
         self.walls = [(w, WALLS.index(w)) for w in WALLS if w in sim.cfg.scene.walls]
-        self._sums = np.zeros(4 + 2 * len(self.walls))
+        self._sums = np.zeros(5 + 2 * len(self.walls))
         self._maxes = np.zeros(4)
         self._fw = np.zeros(0)
         self._acc = np.zeros((0, 2))
@@ -176,6 +181,7 @@ class Diagnostics:
         p = sim.parts
         local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.rho, p.nnb, self._faces,
                          0.5 * sim.cfg.sph.d, self._y_out, self._sums, self._maxes)
+        self._sums[4] = sim.n_outflow
         self._wall_forces()
         self._gsum = sim.dist.sum_array(self._sums)
         gmax = sim.dist.max_array(self._maxes)
@@ -188,13 +194,13 @@ class Diagnostics:
             "runout": gmax[0] + half, "height": gmax[1] + half,
             "max_speed": gmax[2], "dt": sim.dt, "imbalance": sim.dist.imbalance,
             "rho_max": gmax[3] / sim.cfg.rho0, "in_walls": int(self._gsum[2]),
-            "outside": int(self._gsum[3]),
-            **{f"force/{w}": self._gsum[4 + 2 * c: 6 + 2 * c].copy()
+            "outside": int(self._gsum[3]), "outflow": int(self._gsum[4]),
+            **{f"force/{w}": self._gsum[5 + 2 * c: 7 + 2 * c].copy()
                for c, (w, _) in enumerate(self.walls)},
         }
 
     def _wall_forces(self) -> None:
-        """This rank's share of each wall's force into ``_sums[4:]``: the momentum pass run
+        """This rank's share of each wall's force into ``_sums[5:]``: the momentum pass run
         over each wall's list entries alone (:func:`wall_pairs`), its reaction summed."""
         sim = self.sim
         p, nl = sim.parts, sim.nlist
@@ -207,7 +213,7 @@ class Diagnostics:
         for c, (_, wall) in enumerate(self.walls):
             wall_pairs(p.n_owned, p.kind, p.x, nl.offsets, nl.nbr, nl.fw, wall, self._fw)
             sim.momentum_pass(self._fw, self._acc)
-            reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav, self._sums, 4 + 2 * c)
+            reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav, self._sums, 5 + 2 * c)
 
     def record(self) -> dict:
         """Bring the derived fields up to date with the state, measure, append a record."""
@@ -225,9 +231,11 @@ class Diagnostics:
         return out
 
 
-def connected_deposit(x, d, reach=1.5) -> np.ndarray:
+def connected_deposit(x, d, reach=1.5, origin=None) -> np.ndarray:
     """Mask of the granular particles in the connected deposit: those linked to the one
-    nearest the wall's foot (x = 0, y = 0) by a chain of neighbours closer than reach * d.
+    nearest the wall's foot (x = 0, y = 0; the smallest x + y) by a chain of neighbours
+    closer than reach * d, or to the one nearest ``origin`` (a free column: the middle of its
+    base).
 
     Grains thrown ahead or up, alone or in small groups not in contact with the body, are
     left out.  Run once at the end (a Python walk over the particles), not in the time step.
@@ -240,6 +248,8 @@ def connected_deposit(x, d, reach=1.5) -> np.ndarray:
         Particle diameter, m.
     reach : float
         Contact distance in units of d.
+    origin : tuple of float, optional
+        Start the chain at the grain above the floor nearest this point, m.
 
     Returns
     -------
@@ -257,7 +267,10 @@ def connected_deposit(x, d, reach=1.5) -> np.ndarray:
     buckets = {}
     for i in np.flatnonzero(finite):
         buckets.setdefault((cell[i, 0], cell[i, 1]), []).append(i)
-    start = int(above[np.argmin(x[above, 0] + x[above, 1])])
+    if origin is None:
+        start = int(above[np.argmin(x[above, 0] + x[above, 1])])
+    else:
+        start = int(above[np.argmin(np.hypot(x[above, 0] - origin[0], x[above, 1] - origin[1]))])
     seen[start] = True
     stack = [start]
     while stack:

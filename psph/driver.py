@@ -163,7 +163,8 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         diag = Diagnostics(sim)
     else:
         a = restart["attrs"]
-        sim = Simulation(cfg, dist, *restart_share(restart, dist), t=a["time"], step=a["step"])
+        sim = Simulation(cfg, dist, *restart_share(restart, dist), t=a["time"], step=a["step"],
+                         outflow0=int(a.get("outflow", 0)) if dist.rank == 0 else 0)
         sim.dt = float(a["dt"])
         diag = Diagnostics(sim, my0=restart["my0"])
     n_total = dist.allsum_int(sim.parts.n_owned)
@@ -303,7 +304,8 @@ def print_summary(cfg: Config, s: dict, output_path) -> None:
         f"  Ep {f['Ep']:.4f}  Ek {f['Ek']:.3g}  max speed {f['max_speed']:.3g} m/s  "
         f"list rebuilds {s['rebuilds']}  rebalances {s['rebalances']}  imbalance {f['imbalance']:.3f}  "
         f"ghosts {100 * s['ghost_share']:.1f} % of particles  "
-        f"wall-face corrections {s['wall_hits']}",
+        f"wall-face corrections {s['wall_hits']}"
+        + (f"  outflow {f['outflow']} grains removed" if cfg.scene.outflow else ""),
         "  time per phase (mean over ranks):",
     ]
     tot = sum(s["phases"].values()) or 1.0

@@ -40,7 +40,8 @@ KEYS = {
                     "beyond a wall face", _fraction),
     "outside": Key(0.0, float, "-",
                    "stop when more than this fraction of the grains have left the domain "
-                   "(more than h below the floor's boundary particles)", _fraction),
+                   "(fallen more than h - skin/2 below the floor's boundary particles); "
+                   "not checked in an open domain (scene.outflow)", _fraction),
 }
 
 
@@ -100,10 +101,10 @@ def check(rec: dict, cfg, dt_rest: float, n_granular: int,
     if rec["in_walls"] > g.in_walls * n_granular:
         return ("grain inside a wall", f"{rec['in_walls']} grain(s) more than d/2 beyond a "
                 f"wall face > guards.in_walls = {g.in_walls:g} of {n_granular}")
-    if rec["outside"] > g.outside * n_granular:
-        return ("material left the domain", f"{rec['outside']} grain(s) fell more than h below "
-                f"the floor > guards.outside = {g.outside:g} of {n_granular} (lengthen "
-                f"scene.floor_length or add a wall)")
+    if rec["outside"] > g.outside * n_granular and not cfg.scene.outflow:
+        return ("material left the domain", f"{rec['outside']} grain(s) fell off the floor "
+                f"> guards.outside = {g.outside:g} of {n_granular} (lengthen scene.floor_length, "
+                f"add a wall, or open the domain: scene.outflow)")
     if rec["rho_max"] > 1.0 + g.density_rise:
         return ("density blow-up", f"rho/rho0 = {rec['rho_max']:.4g} > 1 + "
                 f"guards.density_rise = {1.0 + g.density_rise:.4g} (raise sph.cs or lower "

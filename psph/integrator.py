@@ -24,6 +24,7 @@ import numpy as np
 from . import operators as ops
 from .config import Config
 from .decomposition import Distributor
+from .diagnostics import outside_level
 from .fields import NO_FIELD
 from .neighbours import NeighbourList
 from .particles import Particles
@@ -34,7 +35,7 @@ PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "inte
 
 
 @nb.njit(cache=True)
-def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces):
+def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces, y_out):
     """Advance owned granular particles one step; return (max |v|, max |x - xref|, wall
     corrections).
 
@@ -44,7 +45,9 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces):
     :meth:`psph.physics.wall_faces.WallFaces.params`: floor x-range, left and right faces,
     the walls' top): a granular particle beyond one is mirrored back to the same depth
     inside and loses its velocity into the wall (both Verlet levels).  Each correction is
-    counted.
+    counted.  A grain that ends below ``y_out`` (an open domain's level; -inf in a closed
+    one) makes the displacement infinite, so that every rank rebuilds, and removes it, after
+    this very step: when grains leave does not depend on when the lists were last built.
     """
     vmax2 = 0.0
     dmax2 = 0.0
@@ -87,7 +90,20 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces):
         d2 = ddx * ddx + ddy * ddy
         if d2 > dmax2:
             dmax2 = d2
+        if x[i, 1] < y_out:
+            dmax2 = np.inf
     return np.sqrt(vmax2), np.sqrt(dmax2), hits
+
+
+def outflow(parts: Particles, y_out: float) -> int:
+    """Remove the owned granular particles below ``y_out`` (left an open domain, D22);
+    return how many."""
+    no = parts.n_owned
+    gone = (parts.kind[:no] == 0) & (parts.x[:no, 1] < y_out)
+    if not gone.any():
+        parts.n = no
+        return 0
+    return parts.drop_owned(~gone)
 
 
 class Timers:
@@ -124,9 +140,12 @@ class Simulation:
         Their initial fields (:meth:`psph.particles.Particles.set_owned`).
     t, step : float, int
         Time (s) and step count to start from.
+    outflow0 : int
+        Grains already removed from an open domain before a restart (counted on one rank).
     """
 
-    def __init__(self, cfg: Config, dist: Distributor, ids, kind, values, t=0.0, step=0):
+    def __init__(self, cfg: Config, dist: Distributor, ids, kind, values, t=0.0, step=0,
+                 outflow0=0):
         self.cfg = cfg
         self.dist = dist
         self.physics = ph = Physics(cfg)
@@ -151,6 +170,11 @@ class Simulation:
         self.wall_hits = 0
         self.walls = ph.faces.prm
         self.n_rebalances = 0
+        #: grains this rank removed from an open domain (scene.outflow), cumulative
+        self.n_outflow = int(outflow0)
+        self.y_out = outside_level(cfg)
+        #: the level whose crossing triggers the removal (open domain), else -inf
+        self.y_leave = self.y_out if cfg.scene.outflow else -np.inf
         self.vmax = 0.0
         self.dmax = 0.0
         #: this rank's request to stop (a signal number, or any positive code; 0: none),
@@ -170,8 +194,11 @@ class Simulation:
         self._rebuild()
 
     def _rebuild(self) -> None:
-        """Migrate, rebalance if the imbalance passes the threshold, rebuild halo and lists."""
+        """Remove the grains that left an open domain, migrate, rebalance if the imbalance
+        passes the threshold, rebuild halo and lists."""
         p, dist = self.parts, self.dist
+        if self.cfg.scene.outflow:
+            self.n_outflow += outflow(p, self.y_out)
         dist.migrate(p)
         imb = dist.measure_imbalance(p)
         if imb > self.cfg.parallel.rebalance_threshold:
@@ -245,7 +272,7 @@ class Simulation:
         dt = self.dt
         first = self.step_count % self.cfg.sph.verlet_reset == 0
         vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, p.xref, dt, first,
-                                  self.walls)
+                                  self.walls, self.y_leave)
         self.physics.density.integrate(self, dt, first)
         self.wall_hits += hits
         tm.lap("integrate")

@@ -111,6 +111,7 @@ class Output:
         g.attrs["tb"] = sim.tb
         g.attrs["step"] = sim.step_count
         g.attrs["dt"] = sim.dt
+        g.attrs["outflow"] = dist.allsum_int(sim.n_outflow)
         for k, v in (attrs or {}).items():
             g.attrs[k] = v
         for key in snapshot_fields(p):

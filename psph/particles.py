@@ -117,6 +117,18 @@ class Particles:
         self._reset_owned(ids, kind)
         self.unpack_state(state, 0)
 
+    def drop_owned(self, keep: np.ndarray) -> int:
+        """Keep only the owned particles where ``keep`` (a mask over them) holds, in order;
+        ghosts are dropped.  Returns the number removed."""
+        k = int(np.count_nonzero(keep))
+        removed = self.n_owned - k
+        if removed:
+            for name in self.fields:
+                a = getattr(self, name)
+                a[:k] = a[: self.n_owned][keep]
+        self.n_owned = self.n = k
+        return removed
+
     def owned(self, name: str) -> np.ndarray:
         """View of field ``name`` over the owned particles."""
         return getattr(self, name)[: self.n_owned]

@@ -1,7 +1,8 @@
 """Scene construction: the granular column on a lattice and walls of boundary particles.
 
 Geometry (docs/model.md, "Scene"): the column occupies [0, L0] x [0, H0]; the floor's top
-is y = 0 and runs from x = 0 to the floor length; a left wall's face is x = 0, a right wall's
+is y = 0 and runs from x = 0 to the floor length (without a left wall, as far to the left of
+the column as to its right: :func:`floor_columns`); a left wall's face is x = 0, a right wall's
 (a gate that stays) x = L0.  Boundary particles sit on the same lattice spacing d outside the
 walls, ``wall_layers`` deep.  The particle mass is calibrated so that summation density on
 the interior of the initial lattice equals rho0 exactly (departure D2 in docs/model.md).
@@ -123,6 +124,24 @@ def initial_deviator(cfg: Config, pos: np.ndarray) -> np.ndarray:
     return out
 
 
+def floor_columns(cfg: Config) -> tuple[int, int]:
+    """The floor's boundary particles sit at x = (i + 1/2) d for i0 <= i < i1.
+
+    The floor runs from x = 0 to the floor length (under a left wall it starts under the
+    wall, -wall_layers d; it runs on under a right wall).  Without a left wall it reaches as
+    far to the left of the column as to its right, so that a free column spreads both ways
+    on a floor symmetric about the column's middle.
+    """
+    sc, d, nl = cfg.scene, cfg.sph.d, cfg.scene.wall_layers
+    walls = set(sc.walls)
+    fl = cfg.floor_length
+    if "right" in walls:
+        fl = max(fl, sc.length)
+    nfx = round(fl / d)
+    i0 = -nl if "left" in walls else -(nfx - max(1, round(sc.length / d)))
+    return i0, nfx + (nl if "right" in walls else 0)
+
+
 def build(cfg: Config) -> Scene:
     """Build the initial particles of a scene.
 
@@ -145,12 +164,7 @@ def build(cfg: Config) -> Scene:
         ny = max(1, round(sc.height / (d * math.sqrt(3.0) / 2.0)))
     col = lattice_points(nx, ny, d, sc.lattice)
 
-    fl = cfg.floor_length
-    if "right" in walls:
-        fl = max(fl, sc.length)
-    nfx = round(fl / d)
-    i0 = -nl if "left" in walls else 0
-    i1 = nfx + (nl if "right" in walls else 0)
+    i0, i1 = floor_columns(cfg)
     bnd = []
     fi, fk = np.meshgrid(np.arange(i0, i1), np.arange(nl), indexing="xy")
     bnd.append(np.column_stack([(fi.ravel() + 0.5) * d, -(fk.ravel() + 0.5) * d]))

@@ -111,8 +111,12 @@ def expect_one_line(argv, capsys, precious):
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2, (argv, err)
     if rank in ("0", ""):
-        assert len(err) == 1 and err[0].startswith("psph: error: "), (argv, err)
-        SEEN.add(normalise(err[0]))
+        # one error line; a valid key that the chosen physics does not read may add its
+        # warning line before it (the input is then valid and stops on "output exists")
+        errors = [ln for ln in err if ln.startswith("psph: error: ")]
+        assert len(errors) == 1, (argv, err)
+        assert all(ln.startswith("psph: warning: ") for ln in err if ln not in errors), err
+        SEEN.add(normalise(errors[0]))
     else:
         assert err == []
     assert precious.read_bytes() == before

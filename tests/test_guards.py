@@ -72,8 +72,8 @@ TRIGGERS = {
     # sph.cfl = 0.9, which the configuration accepts, blows the column up (E_p 7 times its
     # start): named within one diagnostics interval instead of a run that ends "done"
     "energy rise": ["sph.cfl=0.9"],
-    # no left wall: grains run off the floor's start and fall
-    "material left the domain": ['scene.walls=["floor"]'],
+    # a floor no longer than the column: grains run off its end and fall
+    "material left the domain": ["scene.floor_length=0.1"],
     # thrown at the floor at 10 m/s, the walls left to the boundary particles alone
     "grain inside a wall": ["scene.wall_faces=false", "scene.velocity_y=-10.0"],
     # thrown at the floor at 10 m/s, half the sound speed: the weakly compressible scheme

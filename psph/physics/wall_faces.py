@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..keys import Key
-from ..scene import side_wall_rows
+from ..scene import floor_columns, side_wall_rows
 from .component import Component
 
 KEYS = {
@@ -33,8 +33,8 @@ class Faces(NamedTuple):
 def faces_of(cfg) -> Faces:
     """Wall faces of the scene.
 
-    The floor's face y = 0 spans the boundary particles under it, from x = -layers d (0
-    without a left wall) to the floor's end; a missing side wall is at -inf / +inf.  The side
+    The floor's face y = 0 spans the boundary particles under it, from the first
+    (:func:`psph.scene.floor_columns`: x = -layers d under a left wall) to the floor's end; a missing side wall is at -inf / +inf.  The side
     walls' height is :func:`psph.scene.side_wall_rows`.
     """
     sc, d = cfg.scene, cfg.sph.d
@@ -42,7 +42,7 @@ def faces_of(cfg) -> Faces:
     fl = cfg.floor_length
     if "right" in walls:
         fl = max(fl, sc.length)
-    lo = -sc.wall_layers * d if "left" in walls else 0.0
+    lo = floor_columns(cfg)[0] * d
     hi = fl + (sc.wall_layers * d if "right" in walls else 0.0)
     top = side_wall_rows(sc.height, d) * d
     return Faces(lo, hi, 0.0 if "left" in walls else -np.inf,
