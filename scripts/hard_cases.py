@@ -123,31 +123,37 @@ def rest_time(tb, ek, frac) -> float:
 
 # ------------------------------------------------------------------------------- cases
 def tall_column(a: float, band: tuple[float, float]) -> Callable:
-    """A column of aspect ratio a on a floor 40 a L0 long: it must come to rest (E_k below
-    10^-3 of its peak) within t_b = 12, stay on the floor, and run out (L - L0)/L0 within
-    the band of the plane-strain simulations (../shared/seed/collapse-scaling.md)."""
+    """A column of aspect ratio a on a floor twice the band's top long, in an open domain
+    (grains thrown off the floor's end are removed and counted): it must come to rest (E_k
+    below 10^-3 of its peak) within t_b = 12, lose no grain off the floor, and run out
+    (L - L0)/L0 within the band of the plane-strain simulations
+    (../shared/seed/collapse-scaling.md)."""
     def case(workdir):
         L0, d = 0.02, 2e-3
         sets = [f"scene.length={L0}", f"scene.height={a * L0}", f"sph.d={d}",
                 f"scene.floor_length={L0 * (1 + 2 * band[1])}", "time.tb_end=12",
-                "output.snapshot_every_tb=1.0"]
+                "output.snapshot_every_tb=1.0", "scene.outflow=true"]
         run = psph(workdir, f"tall_a{a:g}", sets, ranks=2)
         rec = run.diagnostics()
         with h5py.File(run.path, "r") as f:
             front = float(f.attrs["deposit_front"])
         runout = (front - L0) / L0
         t3 = rest_time(rec["tb"], rec["Ek"], 1e-3)
+        lost = int(rec["outflow"][-1])
         figs = (f"runout {runout:.1f} L0 (band {band[0]:g}-{band[1]:g}); E_k/peak at the end "
-                f"{rec['Ek'][-1] / rec['Ek'].max():.2g}; at rest (1e-3) at t_b {t3:.3g}")
+                f"{rec['Ek'][-1] / rec['Ek'].max():.2g}; at rest (1e-3) at t_b {t3:.3g}; "
+                f"{lost} grains fell off the floor's end")
         if run.guard_line():
             return Outcome(False, f"{run.diagnosis()}; {figs}")
-        ok = t3 <= 12 and band[0] <= runout <= band[1]
+        ok = t3 <= 12 and band[0] <= runout <= band[1] and lost == 0
         why = [] if ok else [w for c, w in ((t3 > 12, "does not come to rest by t_b = 12"),
                                             (not band[0] <= runout <= band[1],
-                                             "runout outside the band")) if c]
+                                             "runout outside the band"),
+                                            (lost > 0, "grains thrown off the floor")) if c]
         return Outcome(ok, "; ".join(why + [figs]))
-    case.__doc__ = (f"a = {a:g}: at rest (E_k < 1e-3 peak) by t_b = 12, on the floor, runout "
-                    f"in {band[0]:g}-{band[1]:g} L0 (plane-strain DEM and mu(I))")
+    case.__doc__ = (f"a = {a:g}: at rest (E_k < 1e-3 peak) by t_b = 12, no grain off the floor "
+                    f"(open domain, counted), runout in {band[0]:g}-{band[1]:g} L0 "
+                    f"(plane-strain DEM and mu(I))")
     return case
 
 

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..keys import Key
 from .component import Component
+from .wall_faces import faces_of
 
 KEYS = {
     "scene.wall_damping": Key(0.0, float, "-",
@@ -56,7 +57,6 @@ class WallDamping(Component):
 
     def __init__(self, cfg):
         super().__init__(cfg)
-        from .wall_faces import faces_of
         self.faces = np.array(faces_of(cfg))
 
     def params(self, cfg) -> tuple[float, float]:
