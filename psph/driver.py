@@ -279,7 +279,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "at_floor_end": ("right" not in cfg.scene.walls
                          and front >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
     }
-    if dist.rank == 0 and summary["at_floor_end"]:
+    if dist.rank == 0 and summary["at_floor_end"] and not tripped:
         print(f"psph: warning: the deposit reaches the floor's end (x = {sim.physics.faces.true_faces.floor_hi:.4g} m), "
               f"so its runout is capped there: lengthen scene.floor_length",
               file=sys.stderr, flush=True)

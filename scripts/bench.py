@@ -11,7 +11,11 @@ warm-up), and the ratio of the medians (this / that) is printed.
 
 For each size N (granular particles, the paper's column at h = 1.1 d, its d chosen to give
 N), the step loop is timed over ``--steps`` steps, ``--repeats`` times after a warm-up; the
-median is reported, with all particles held (granular + boundary) counted.
+median is reported, with all particles held (granular + boundary) counted.  Beside it: the
+interacting pairs per second (list entries closer than h, of the owned rows, each pair
+counted from both sides), the memory held per particle (every per-particle array and the
+neighbour lists, at their allocated size, over all ranks, divided by the particle count) and
+each phase's share of the step.
 """
 import argparse
 import json
@@ -36,6 +40,19 @@ from psph.integrator import PHASES, Simulation  # noqa: E402
 def d_for(n, L0=0.1, H0=0.05):
     """Spacing giving about n granular particles on the hexagonal lattice."""
     return math.sqrt(L0 * H0 / (n * math.sqrt(3) / 2))
+
+
+def memory_bytes(sim) -> int:
+    """Bytes of the particle arrays and neighbour lists this rank holds (allocated sizes)."""
+    p, nl = sim.parts, sim.nlist
+    held = sum(getattr(p, f).nbytes for f in p.fields if getattr(p, f) is not None)
+    return held + sum(a.nbytes for a in vars(nl).values() if isinstance(a, np.ndarray))
+
+
+def interacting_pairs(sim) -> int:
+    """List entries of the owned rows with r < h (the pairs the step's sums visit)."""
+    p, nl = sim.parts, sim.nlist
+    return int(np.count_nonzero(nl.fw[: nl.offsets[p.n_owned]]))
 
 
 def one_run(root, n, args):
@@ -110,15 +127,23 @@ def main():
                 phase_tot[k] += sim.timers.t[k] - t0[k]
         med = statistics.median(rates)
         tot = sum(phase_tot.values()) or 1.0
+        pairs = dist.allsum_int(interacting_pairs(sim))
+        nbytes = dist.allsum_int(memory_bytes(sim))
         res = {"n_granular": ngran, "n_total": ntot, "d": d, "ranks": dist.size,
                "median_particle_steps_per_s": med,
                "per_rank": med / dist.size,
+               "pairs_per_particle": pairs / ntot,
+               "median_pairs_per_s": med * pairs / ntot,
+               "bytes_per_particle": nbytes / ntot,
                "runs": rates, "phase_share": {k: v / tot for k, v in phase_tot.items()}}
         results.append(res)
         if dist.rank == 0:
             print(f"N = {ngran} granular + {ntot - ngran} boundary, {dist.size} rank(s): "
                   f"median {med:.3g} particle-steps/s ({med / dist.size:.3g} per rank), "
                   f"runs {', '.join(f'{r:.3g}' for r in rates)}", flush=True)
+            print(f"   {res['median_pairs_per_s']:.3g} interacting pairs/s "
+                  f"({res['pairs_per_particle']:.1f} per particle); "
+                  f"{res['bytes_per_particle']:.0f} bytes per particle held", flush=True)
             print("   phases: " + ", ".join(f"{k} {100 * v:.0f}%"
                                            for k, v in res["phase_share"].items() if v > 0.005))
     if args.json and dist.rank == 0:
