@@ -48,6 +48,11 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
         "wall_layers": Key(2, int, "-", "layers of boundary particles in each wall",
                            lambda v: None if 1 <= v <= 6 else "must lie in 1..6"),
         "g": Key(9.81, float, "m/s^2", "gravitational acceleration", positive),
+        "slope_deg": Key(0.0, float, "deg",
+                         "inclination theta of the floor: gravity is turned by it in the "
+                         "scene's frame, g = g (sin theta, -cos theta), so that the floor (y = 0) "
+                         "slopes down towards +x (0: level)",
+                         lambda v: None if -80 < v < 80 else "must lie in (-80, 80) degrees"),
         "outflow": Key(False, bool, "-",
                        "an open domain: grains that fall off the floor's ends (more than "
                        "h - skin/2 below its boundary particles) are removed at the next "
@@ -179,6 +184,12 @@ class Config:
     def t_scale(self) -> float:
         """Time unit of t_b: sqrt(H0 / g), s."""
         return math.sqrt(self.scene.height / self.scene.g)
+
+    @property
+    def gravity(self) -> tuple[float, float]:
+        """Gravity (g_x, g_y) in the scene's frame, m/s^2: g (sin theta, -cos theta)."""
+        th = math.radians(self.scene.slope_deg)
+        return self.scene.g * math.sin(th), -self.scene.g * math.cos(th)
 
     @property
     def floor_length(self) -> float:

@@ -1,7 +1,8 @@
 """Diagnostics of the paper and a few more, reduced over ranks.
 
-- ``Ep`` = sum m y(t) / sum m y(0) and ``Ek`` = sum m |u|^2 / sum m g y(0) (no 1/2: the
-  paper's definitions), over granular particles;
+- ``Ep`` = sum m z(t) / sum m z(0) and ``Ek`` = sum m |u|^2 / sum m g z(0) (no 1/2: the
+  paper's definitions), over granular particles, z the height against gravity (y on a level
+  floor; :func:`height_axis` on a slope);
 - ``runout``: front position, the largest x + d/2 over granular particles that touch at least
   one other granular particle (a neighbour closer than h), so isolated particles thrown ahead
   do not decide it; ``height``: the largest y + d/2 over the same particles;
@@ -83,7 +84,7 @@ def wall_pairs(n_owned, kind, x, offsets, nbr, fw, wall, out):
 
 
 @nb.njit(cache=True)
-def reaction(n_owned, kind, m, acc, grav, out, c):
+def reaction(n_owned, kind, m, acc, grav_x, grav, out, c):
     """out[c:c+2] = -sum_i m_i (a_i - g) over owned granular i: the force that the grains
     exert on the particles whose pair terms alone made ``acc`` (action equals reaction: the
     pair terms of (18) are antisymmetric)."""
@@ -91,7 +92,7 @@ def reaction(n_owned, kind, m, acc, grav, out, c):
     fy = 0.0
     for i in range(n_owned):
         if kind[i] == 0:
-            fx -= m[i] * acc[i, 0]
+            fx -= m[i] * (acc[i, 0] - grav_x)
             fy -= m[i] * (acc[i, 1] - grav)
     out[c] = fx
     out[c + 1] = fy
@@ -110,9 +111,12 @@ def beyond_faces(x, y, faces, tol):
 
 
 @nb.njit(cache=True)
-def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, sums, maxes):
-    """Fill ``sums`` = (sum m y, sum m |v|^2, grains beyond a face by more than ``tol``,
-    grains below ``y_out``) and ``maxes`` = (front x, top y, max speed, max rho)."""
+def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, up, sums, maxes):
+    """Fill ``sums`` = (sum m z, sum m |v|^2, grains beyond a face by more than ``tol``,
+    grains below ``y_out``) and ``maxes`` = (front x, top y, max speed, max rho).
+
+    z = y cos(theta) - x sin(theta) - z_ref is the height against gravity (``up`` =
+    (cos theta, sin theta, z_ref); on a level floor z = y)."""
     sums[:] = 0.0
     maxes[0] = -1e300
     maxes[1] = -1e300
@@ -122,7 +126,7 @@ def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, sums, 
         if kind[i] != 0:
             continue
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
-        sums[0] += m[i] * x[i, 1]
+        sums[0] += m[i] * (x[i, 1] * up[0] - x[i, 0] * up[1] - up[2])
         sums[1] += m[i] * sp2
         if beyond_faces(x[i, 0], x[i, 1], faces, tol):
             sums[2] += 1.0
@@ -138,6 +142,16 @@ def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, sums, 
             maxes[2] = sp
         if rho[i] > maxes[3]:
             maxes[3] = rho[i]
+
+
+def height_axis(cfg, faces) -> np.ndarray:
+    """(cos theta, sin theta, z_ref) of the height against gravity z = y cos theta - x sin
+    theta - z_ref, theta = ``scene.slope_deg``, z_ref the height of the floor's lowest end
+    (0 on a level floor), so that E_p = sum m z / sum m z(0) stays positive on a slope."""
+    th = np.radians(cfg.scene.slope_deg)
+    c, s = np.cos(th), np.sin(th)
+    ends = [-x * s for x in faces[:2] if np.isfinite(x)]
+    return np.array([c, s, min(ends) if s != 0.0 else 0.0])
 
 
 def outside_level(cfg) -> float:
@@ -168,6 +182,7 @@ class Diagnostics:
         self._acc = np.zeros((0, 2))
         self._faces = np.array(sim.physics.faces.true_faces)
         self._y_out = outside_level(sim.cfg)
+        self._up = height_axis(sim.cfg, self._faces)
         self.records = {k: [] for k in layout(sim.cfg)}
         self.n_flushed = 0
         self.my0 = my0
@@ -180,7 +195,7 @@ class Diagnostics:
         sim = self.sim
         p = sim.parts
         local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.rho, p.nnb, self._faces,
-                         0.5 * sim.cfg.sph.d, self._y_out, self._sums, self._maxes)
+                         0.5 * sim.cfg.sph.d, self._y_out, self._up, self._sums, self._maxes)
         self._sums[4] = sim.n_outflow
         self._wall_forces()
         self._gsum = sim.dist.sum_array(self._sums)
@@ -213,7 +228,8 @@ class Diagnostics:
         for c, (_, wall) in enumerate(self.walls):
             wall_pairs(p.n_owned, p.kind, p.x, nl.offsets, nl.nbr, nl.fw, wall, self._fw)
             sim.momentum_pass(self._fw, self._acc)
-            reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav, self._sums, 5 + 2 * c)
+            reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav_x, sim.momentum.grav,
+                     self._sums, 5 + 2 * c)
 
     def record(self) -> dict:
         """Bring the derived fields up to date with the state, measure, append a record."""

@@ -157,7 +157,7 @@ class Simulation:
         self.h = cfg.h
         self.corr_strain = sph.gradient_correction in ("strain", "all")
         self.momentum = ops.Momentum(self.h, sph.gradient_correction == "all", sph.alpha_visc,
-                                     sph.cs, sph.eps_visc, -cfg.scene.g)
+                                     sph.cs, sph.eps_visc, cfg.gravity[1], cfg.gravity[0])
         self.skin = sph.skin_over_d * sph.d
         # ghosts must carry correct positions out to 3h from the strip (density of the
         # neighbours' neighbours), plus the skin the lists tolerate

@@ -28,7 +28,8 @@ from .kernels import dw, w_f
 
 class Momentum(NamedTuple):
     """Constants of :func:`acceleration`: support h, whether the corrected gradient is used,
-    Monaghan's a_mu, Cs and e_r, and gravity's y component."""
+    Monaghan's a_mu, Cs and e_r, and gravity's components in the scene's frame (x along
+    the floor: non-zero on a slope)."""
 
     h: float
     corr: bool
@@ -36,6 +37,7 @@ class Momentum(NamedTuple):
     cs: float
     eps_visc: float
     grav: float
+    grav_x: float = 0.0
 
 
 @nb.njit(cache=True)
@@ -174,6 +176,7 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
     alpha_visc = mp.alpha_visc
     cs = mp.cs
     grav = mp.grav
+    grav_x = mp.grav_x
     eh2 = mp.eps_visc * h * h
     for i in range(n_owned):
         if kind[i] != 0:
@@ -217,5 +220,5 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
                 pi = -alpha_visc * cs * mu / (0.5 * (rho[i] + rho[j]))
                 vx -= m[j] * pi * cgx
                 vy -= m[j] * pi * cgy
-        acc[i, 0] = ax / rho[i] + vx
+        acc[i, 0] = ax / rho[i] + vx + grav_x
         acc[i, 1] = ay / rho[i] + vy + grav

@@ -89,7 +89,7 @@ def initial_k0(cfg: Config) -> float:
 
 
 def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
-    """Vertical geostatic stress q = -sigma_yy = rho0 g (H0 - y), Pa.
+    """Geostatic stress normal to the floor q = -sigma_yy = rho0 g cos(theta) (H0 - y), Pa.
 
     Inside the column's footprint (walls included), 0 elsewhere and above the column.
     """
@@ -97,7 +97,9 @@ def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
     d = cfg.sph.d
     inside = (pos[:, 0] > -sc.wall_layers * d - 1e-12) & \
              (pos[:, 0] < sc.length + sc.wall_layers * d + 1e-12)
-    return np.where(inside, cfg.rho0 * sc.g * np.clip(sc.height - pos[:, 1], 0.0, None), 0.0)
+    # on a slope the column's weight loads the floor with its normal component g cos(theta)
+    return np.where(inside, cfg.rho0 * -cfg.gravity[1] * np.clip(sc.height - pos[:, 1], 0.0, None),
+                    0.0)
 
 
 def initial_density(cfg: Config, pos: np.ndarray) -> np.ndarray:

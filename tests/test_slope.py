@@ -1,0 +1,77 @@
+"""A tilted floor (scene.slope_deg): gravity turned in the scene's frame, the height against
+gravity in E_p, and a Drucker-Prager block sliding down a slope steeper than phi at the
+analytic acceleration of plane-strain flow (validation against an analytic answer)."""
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from psph import operators as ops
+from psph.config import load
+from psph.diagnostics import Diagnostics
+from psph.driver import initial_share, run
+from psph.integrator import Simulation
+from psph.io import complete_snapshots
+
+from conftest import serial_dist
+
+
+@pytest.mark.parametrize("theta", [0.0, 30.0, -20.0])
+def test_gravity_is_turned_by_the_slope(theta):
+    cfg = load(None, [f"scene.slope_deg={theta}"])
+    gx, gy = cfg.gravity
+    assert math.hypot(gx, gy) == pytest.approx(cfg.scene.g)
+    # downhill is +x for a positive slope
+    assert gx == pytest.approx(cfg.scene.g * math.sin(math.radians(theta)))
+    assert gy < 0
+    # a grain with no neighbour accelerates with gravity alone
+    x = np.array([[0.0, 0.0]])
+    acc = np.zeros((1, 2))
+    mp = ops.Momentum(0.01, False, 0.0, 20.0, 0.001, gy, gx)
+    ops.acceleration(1, x, np.zeros((1, 2)), np.ones(1), np.ones(1), np.ones(1), np.zeros(1),
+                     np.zeros((1, 3)), np.zeros(1, np.int8), np.ones((1, 3)),
+                     np.zeros(2, np.int64), np.zeros(0, np.int64), np.zeros(0), mp, acc)
+    np.testing.assert_allclose(acc[0], [gx, gy])
+
+
+def test_potential_energy_on_a_slope_is_the_height_against_gravity():
+    cfg = load(None, ["sph.d=2.5e-3", "scene.slope_deg=20", 'scene.walls=["floor"]'])
+    dist = serial_dist()
+    sim = Simulation(cfg, dist, *initial_share(cfg, dist))
+    diag = Diagnostics(sim)
+    rec = diag.record()
+    assert rec["Ep"] == pytest.approx(1.0) and diag.my0 > 0
+    # moving every grain 1 cm downhill lowers it by 1 cm x sin(theta)
+    g = sim.parts.owned("kind") == 0
+    m = sim.parts.owned("m")[g].sum()
+    sim.parts.x[: sim.parts.n_owned][g, 0] += 0.01
+    rec = diag.measure()
+    assert rec["Ep"] == pytest.approx(1.0 - m * 0.01 * math.sin(math.radians(20)) / diag.my0)
+
+
+def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate(tmp_path):
+    # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg: the centre of
+    # mass accelerates at g (sin theta - cos theta mu_b) with mu_b = sin(phi), the friction
+    # that plane-strain flow at zero dilatancy mobilises (Davis 1968), not tan(phi) (a
+    # Coulomb slip plane): 1.48 against 0.97 m/s^2.  Measured 1.42 (docs/validation.md §7).
+    theta, phi = 33.0, 28.0
+    cfg = load(None, ["scene.length=0.05", "scene.height=0.01", "sph.d=1e-3", "sph.cs=20.0",
+                      'scene.walls=["floor"]', "scene.floor_length=1.0",
+                      'material.model="drucker_prager"', f"material.phi_deg={phi}",
+                      'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
+                      "time.tb_end=5", "output.snapshot_every_tb=1.0"])
+    path = tmp_path / "block.h5"
+    run(cfg, serial_dist(), str(path), quiet=True)
+    t, xc = [], []
+    with h5py.File(path, "r") as f:
+        for n in complete_snapshots(f):
+            g = f["snapshots"][n]
+            t.append(g.attrs["time"])
+            xc.append(g["x"][:][g["kind"][:] == 0][:, 0].mean())
+    a = 2.0 * np.polyfit(t, xc, 2)[0]
+    th, g = math.radians(theta), cfg.scene.g
+    davis = g * (math.sin(th) - math.cos(th) * math.sin(math.radians(phi)))
+    coulomb = g * (math.sin(th) - math.cos(th) * math.tan(math.radians(phi)))
+    assert abs(a / davis - 1.0) < 0.05, (a, davis, coulomb)
+    assert abs(a / coulomb - 1.0) > 0.3
