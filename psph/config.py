@@ -336,6 +336,13 @@ def _check_consistency(cfg: Config, source: str) -> None:
     if sc.floor_length and sc.floor_length < sc.length:
         raise ConfigError(f"{source}: scene.floor_length = {sc.floor_length!r}: "
                           f"must be at least scene.length = {sc.length!r}")
+    # a grain at a wall's face (its centre d/2 inside) must find boundary particles across
+    # its whole support, h - d/2 beyond the face
+    need = math.ceil(cfg.h / d - 0.5 - 1e-9)
+    if sc.wall_layers < need:
+        raise ConfigError(f"{source}: scene.wall_layers = {sc.wall_layers!r}: the walls are "
+                          f"thinner than the kernel's reach past their face (h - d/2 = "
+                          f"{cfg.h / d - 0.5:.3g} d): use at least {need}")
     for comp in physics.chosen(cfg):
         comp.check(cfg, source)
     n = particle_count(cfg)

@@ -125,3 +125,12 @@ def test_scene_files_load(name):
     # every shipped scene is valid and names its own output file
     cfg = load(os.path.join(RUN_DIR, name))
     assert cfg.output.path == name.replace(".toml", ".h5")
+
+
+def test_walls_thinner_than_the_kernel_are_refused():
+    # h - d/2 past the face must be covered: 1 layer for h = 1.1 d and 1.3 d, 3 for 2.6 d
+    load(None, ["scene.wall_layers=1"])
+    load(None, ["scene.wall_layers=1", "sph.h_over_d=1.3"])
+    with pytest.raises(ConfigError, match="scene.wall_layers = 2: .* at least 3"):
+        load(None, ["sph.h_over_d=2.6"])
+    load(None, ["sph.h_over_d=2.6", "scene.wall_layers=3"])
