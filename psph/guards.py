@@ -131,11 +131,11 @@ def worst_local(n_owned, kind, ids, x, v, rho, faces, tol, y_out, suspect):
     for i in range(n_owned):
         if kind[i] != 0:
             continue
-        if suspect == 1:
+        if suspect == Suspect.IN_WALLS:
             score = 1.0 if beyond_faces(x[i, 0], x[i, 1], faces, tol) else -np.inf
-        elif suspect == 2:
+        elif suspect == Suspect.OUTSIDE:
             score = 1.0 if x[i, 1] < y_out else -np.inf
-        elif suspect == 3:
+        elif suspect == Suspect.DENSEST:
             score = rho[i]
         else:
             sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
@@ -155,7 +155,7 @@ def offender(sim, guard: str) -> tuple[int, float, float]:
     p = sim.parts
     mine = worst_local(p.n_owned, p.kind, p.id, p.x, p.v, p.rho,
                        np.array(sim.physics.faces.true_faces), 0.5 * sim.cfg.sph.d,
-                       outside_level(sim.cfg), int(GUARDS[guard]))
+                       outside_level(sim.cfg), GUARDS[guard])
     rows = sim.dist.allgather(mine)
     score, pid, x, y = max(rows, key=lambda r: (r[0], -r[1]))
     return int(pid), float(x), float(y)
