@@ -41,10 +41,6 @@ class Continuity(Component):
     fields = ("rhop", "drho")
     continuity = True
 
-    @classmethod
-    def accepts(cls, cfg) -> bool:
-        return cfg.sph.density == "continuity"
-
     def params(self, cfg) -> float:
         return cfg.rho0 if cfg.sph.density_floor else 0.0
 
@@ -62,10 +58,6 @@ class Summation(Component):
 
     name = "summation density"
     continuity = False
-
-    @classmethod
-    def accepts(cls, cfg) -> bool:
-        return cfg.sph.density == "summation"
 
     def integrate(self, sim, dt: float, first_order: bool) -> None:
         """Nothing to advance: the pair pass sums the density anew."""

@@ -62,10 +62,6 @@ class Mirror(Component):
     uses = tuple(KEYS)
     needs_boundary_w = True
 
-    @classmethod
-    def accepts(cls, cfg) -> bool:
-        return cfg.scene.wall_stress == "mirror"
-
     def apply(self, sim) -> None:
         """Set the boundary particles' deviator."""
         p, nl = sim.parts, sim.nlist
@@ -79,10 +75,6 @@ class PressureOnly(Component):
     KEYS = KEYS
     uses = tuple(KEYS)
     needs_boundary_w = False
-
-    @classmethod
-    def accepts(cls, cfg) -> bool:
-        return cfg.scene.wall_stress == "pressure"
 
     def apply(self, sim) -> None:
         """Set the boundary particles' deviator to zero."""
