@@ -180,8 +180,7 @@ class Diagnostics:
         self._maxes = np.zeros(4)
         self._fw = np.zeros(0)
         self._acc = np.zeros((0, 2))
-        self._faces = np.array(sim.physics.faces.true_faces)
-        self._y_out = outside_level(sim.cfg)
+        self._faces = sim.physics.faces.true_array
         self._up = height_axis(sim.cfg, self._faces)
         self.records = {k: [] for k in layout(sim.cfg)}
         self.n_flushed = 0
@@ -195,7 +194,7 @@ class Diagnostics:
         sim = self.sim
         p = sim.parts
         local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.rho, p.nnb, self._faces,
-                         0.5 * sim.cfg.sph.d, self._y_out, self._up, self._sums, self._maxes)
+                         0.5 * sim.cfg.sph.d, sim.y_out, self._up, self._sums, self._maxes)
         self._sums[4] = sim.n_outflow
         self._wall_forces()
         self._gsum = sim.dist.sum_array(self._sums)

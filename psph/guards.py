@@ -13,7 +13,7 @@ from enum import IntEnum
 import numba as nb
 import numpy as np
 
-from .diagnostics import beyond_faces, outside_level
+from .diagnostics import beyond_faces
 from .keys import Key
 
 
@@ -154,8 +154,8 @@ def offender(sim, guard: str) -> tuple[int, float, float]:
     """Id and position of the particle that ``guard`` names, over all ranks (collective)."""
     p = sim.parts
     mine = worst_local(p.n_owned, p.kind, p.id, p.x, p.v, p.rho,
-                       np.array(sim.physics.faces.true_faces), 0.5 * sim.cfg.sph.d,
-                       outside_level(sim.cfg), GUARDS[guard])
+                       sim.physics.faces.true_array, 0.5 * sim.cfg.sph.d, sim.y_out,
+                       GUARDS[guard])
     rows = sim.dist.allgather(mine)
     score, pid, x, y = max(rows, key=lambda r: (r[0], -r[1]))
     return int(pid), float(x), float(y)

@@ -4,11 +4,9 @@ at a wall do not bounce back almost elastically from the boundary particles' pre
 from __future__ import annotations
 
 import numba as nb
-import numpy as np
 
 from ..keys import Key
 from .component import Component
-from .wall_faces import faces_of
 
 KEYS = {
     "scene.wall_damping": Key(0.0, float, "-",
@@ -55,10 +53,6 @@ class WallDamping(Component):
     def accepts(cls, cfg) -> bool:
         return cfg.scene.wall_damping > 0.0
 
-    def __init__(self, cfg):
-        super().__init__(cfg)
-        self.faces = np.array(faces_of(cfg))
-
     def params(self, cfg) -> tuple[float, float]:
         # the contact's reach h - d/2 and the damping rate zeta Cs / d (D21)
         return cfg.h - 0.5 * cfg.sph.d, cfg.scene.wall_damping * cfg.sph.cs / cfg.sph.d
@@ -67,5 +61,6 @@ class WallDamping(Component):
         """Add the damping to the owned granular particles' acceleration."""
         p = sim.parts
         reach, rate = self.prm
-        damp_normal(p.n_owned, p.kind, p.x, p.v, self.faces, reach, rate, sim.dt, p.acc)
+        damp_normal(p.n_owned, p.kind, p.x, p.v, sim.physics.faces.true_array, reach, rate,
+                    sim.dt, p.acc)
 

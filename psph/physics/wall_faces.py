@@ -65,11 +65,13 @@ class WallFaces(Component):
     uses = tuple(KEYS)
 
     def __init__(self, cfg):
-        #: the scene's faces, whether or not the rule keeps grains inside them
+        #: the scene's faces, whether or not the rule keeps grains inside them, and the same
+        #: as the array the numba passes read (the guards, the diagnostics, wall damping)
         self.true_faces = faces_of(cfg)
+        self.true_array = np.array(self.true_faces)
         super().__init__(cfg)
 
     def params(self, cfg) -> np.ndarray:
         """The faces as the array (floor_lo, floor_hi, left, right, top) of the Verlet pass
         (:data:`NO_FACES` when the rule is off)."""
-        return np.array(self.true_faces if cfg.scene.wall_faces else NO_FACES)
+        return self.true_array if cfg.scene.wall_faces else np.array(NO_FACES)
