@@ -81,10 +81,6 @@ class StressModel(Component):
         self.b = cfg.rho0 * cfg.sph.cs ** 2
         super().__init__(cfg)
 
-    def pressures(self, parts) -> None:
-        """P of every particle held, from its density (5)."""
-        eos.pressures(parts.n, parts.rho, self.rho0, self.b, parts.p)
-
     def volumes_and_pressures(self, parts) -> None:
         """S = m/rho and P (5) of every particle held."""
         eos.volumes_and_pressures(parts.n, parts.m, parts.rho, self.rho0, self.b, parts.vol,

@@ -117,12 +117,6 @@ class DruckerPrager(StressModel):
     def wave_speed(self) -> float:
         return elastic.wave_speed(self.cfg)
 
-    def pressures(self, parts) -> None:
-        if self.dilatant:
-            eos.pressures_dilatant(parts.n, parts.rho, parts.ed, self.rho0, self.b, parts.p)
-        else:
-            super().pressures(parts)
-
     def volumes_and_pressures(self, parts) -> None:
         if self.dilatant:
             eos.volumes_and_pressures_dilatant(parts.n, parts.m, parts.rho, parts.ed,

@@ -39,17 +39,3 @@ def volumes_and_pressures_dilatant(n, m, rho, ed, rho0, b, vol, p):
     for i in range(n):
         vol[i] = m[i] / rho[i]
         p[i] = pressure_dilatant(rho[i], rho0, b, ed[i])
-
-
-@nb.njit(cache=True)
-def pressures(n, rho, rho0, b, p):
-    """P_i of (5) for every particle held."""
-    for i in range(n):
-        p[i] = pressure(rho[i], rho0, b)
-
-
-@nb.njit(cache=True)
-def pressures_dilatant(n, rho, ed, rho0, b, p):
-    """P_i of (5) with the dilatancy strain for every particle held."""
-    for i in range(n):
-        p[i] = pressure_dilatant(rho[i], rho0, b, ed[i])
