@@ -131,6 +131,9 @@ def main(argv: list[str] | None = None) -> int:
                 check_writable(path, args.overwrite)
         except OutputExists as exc:
             err = str(exc)
+    if err is None:
+        from .config import check_ranks
+        err = check_ranks(cfg, dist.size)
     err, path = dist.bcast((err, path))
     if err:
         if dist.rank == 0:

@@ -58,6 +58,11 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                        "h - skin/2 below its boundary particles) are removed at the next "
                        "neighbour-list rebuild and counted in /diagnostics/outflow; false: the "
                        "guard 'material left the domain' stops the run instead"),
+        "periodic_x": Key(False, bool, "-",
+                          "a periodic direction along the floor: the layer of length L0 and "
+                          "its floor repeat with period L0 (rounded to a whole number of d), "
+                          "the last strip's right neighbour is the first; walls must be "
+                          "[\"floor\"]"),
         "velocity_x": Key(0.0, float, "m/s", "initial velocity of the column along x "
                           "(a column thrown at a wall; 0: released at rest)"),
         "velocity_y": Key(0.0, float, "m/s", "initial velocity of the column along y"),
@@ -68,8 +73,9 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
     },
     "material": {
         "model": Key("hypoplastic", str, "-",
-                     "stress model: the paper's stationary hypoplastic deviator (4)/(17), or "
-                     "the elastic-perfectly-plastic Drucker-Prager model of Bui et al. (2008)",
+                     "stress model: the paper's stationary hypoplastic deviator (4)/(17), "
+                     "the elastic-perfectly-plastic Drucker-Prager model of Bui et al. (2008), "
+                     "or the elasto-viscoplastic mu(I) rheology of Jop et al. (2006)",
                      None, tuple(physics.STRESS_MODELS)),
         "rho_s": Key(2650.0, float, "kg/m^3", "grain (solid) density", positive),
         "porosity": Key(0.35, float, "-", "porosity; rho0 = (1 - porosity) rho_s", open01),
@@ -192,9 +198,22 @@ class Config:
         return self.scene.g * math.sin(th), -self.scene.g * math.cos(th)
 
     @property
+    def halo_width(self) -> float:
+        """Width of the ghost layer, m: 3h + skin (the density of the neighbours'
+        neighbours, plus the motion the lists tolerate)."""
+        return 3.0 * self.h + self.sph.skin_over_d * self.sph.d
+
+    @property
+    def period(self) -> float:
+        """Period of a periodic x (``scene.periodic_x``), m: L0 rounded to whole d."""
+        return max(1, round(self.scene.length / self.sph.d)) * self.sph.d
+
+    @property
     def floor_length(self) -> float:
         """Floor length, m (the automatic choice when the key is 0)."""
         fl = self.scene.floor_length
+        if self.scene.periodic_x:
+            return self.period
         if fl > 0:
             return fl
         # Lube's large-a runout plus a margin; 1 + 3a keeps the plane-strain runouts of tall
@@ -333,6 +352,12 @@ def _check_consistency(cfg: Config, source: str) -> None:
     if d > min(sc.length, sc.height) / 8:
         raise ConfigError(f"{source}: sph.d = {d!r}: must be at most 1/8 of the column's "
                           f"smaller side ({min(sc.length, sc.height)!r} m) to resolve it")
+    if sc.periodic_x and sorted(sc.walls) != ["floor"]:
+        raise ConfigError(f"{source}: scene.walls = {sc.walls!r}: a periodic x "
+                          f"(scene.periodic_x) has no side walls: use [\"floor\"]")
+    if sc.periodic_x and sc.floor_length and abs(sc.floor_length - cfg.period) > 1e-9:
+        raise ConfigError(f"{source}: scene.floor_length = {sc.floor_length!r}: a periodic "
+                          f"floor is the period, scene.length = {sc.length!r}: leave it 0")
     if sc.floor_length and sc.floor_length < sc.length:
         raise ConfigError(f"{source}: scene.floor_length = {sc.floor_length!r}: "
                           f"must be at least scene.length = {sc.length!r}")
@@ -353,6 +378,21 @@ def _check_consistency(cfg: Config, source: str) -> None:
                           f"{need / 1e9:.3g} GB of memory, more than the {have / 1e9:.3g} GB "
                           f"{'of parallel.memory_gb' if cfg.parallel.memory_gb else 'of this machine'}"
                           f" (a coarser sph.d, or parallel.memory_gb for a cluster job)")
+
+
+def check_ranks(cfg: Config, size: int) -> str | None:
+    """The one-line error of a configuration that cannot run on ``size`` ranks, or None:
+    a periodic x needs each strip two halo widths wide
+    (:func:`psph.decomposition.min_period`)."""
+    if not cfg.scene.periodic_x:
+        return None
+    from .decomposition import min_period
+    need = min_period(cfg.halo_width, size)
+    if cfg.period < need - 1e-12:
+        return (f"scene.length = {cfg.scene.length!r}: a periodic x on {size} rank(s) needs a "
+                f"period of at least {need:.4g} m (two halo widths, 3h + skin = "
+                f"{cfg.halo_width:.4g} m, per strip)")
+    return None
 
 
 #: Memory a run holds per particle, bytes: measured 580-640 B at 1.5e5-5.9e5 particles

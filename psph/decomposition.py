@@ -7,6 +7,12 @@ no message is ever sent.
 Strips: rank r owns particles with ``edges[r-1] <= x < edges[r]`` (``edges`` holds the
 ``size - 1`` interior edges; the outer strips reach to -inf and +inf).  Each interior strip is
 at least as wide as the halo, so a rank's ghosts come from its two neighbours only.
+
+A periodic x (``scene.periodic_x``, :meth:`Distributor.set_period`): positions are wrapped
+into [0, period) at each list rebuild, the strips are equal and fixed, the last strip's right
+neighbour is the first strip, and ghosts that cross the seam are shifted by the period.  On
+one rank the rank is its own neighbour on both sides: the same messages, sent to itself, make
+its periodic images, so that the answer is bitwise the same on any number of ranks.
 """
 from __future__ import annotations
 
@@ -64,6 +70,18 @@ def balanced_edges(x: np.ndarray, w: np.ndarray, size: int, min_width: float) ->
     for i in range(1, len(edges)):
         edges[i] = max(edges[i], edges[i - 1] + min_width)
     return edges
+
+
+def periodic_edges(period: float, size: int) -> np.ndarray:
+    """Interior edges of ``size`` equal strips of a periodic x in [0, ``period``)."""
+    return period * np.arange(1, size) / size
+
+
+def min_period(halo_width: float, size: int) -> float:
+    """The least period of a periodic x on ``size`` ranks: each strip two halo widths wide,
+    so that no particle is sent to one neighbour twice (as a seam ghost and as a periodic
+    image) and no list row holds a particle and its image."""
+    return 2.0 * halo_width * max(size, 1)
 
 
 def halo_masks(x: np.ndarray, lo: float, hi: float, width: float):
@@ -140,6 +158,34 @@ class Distributor:
         self._ghost_views = []
         self._red = np.zeros(8)
         self._red_out = np.zeros(8)
+        #: period of a periodic x (scene.periodic_x), or None
+        self.period = None
+
+    def set_period(self, period: float) -> None:
+        """Make x periodic on [0, ``period``): equal fixed strips, the first and last strips
+        neighbours (on one rank, the rank its own neighbour on both sides)."""
+        self.period = float(period)
+        self.left = (self.rank - 1) % self.size
+        self.right = (self.rank + 1) % self.size
+        self.edges = periodic_edges(self.period, self.size)
+
+    def wrap(self, parts: Particles) -> None:
+        """Wrap the owned particles' x into [0, period) (a periodic x; at list rebuilds only,
+        so that positions are continuous between them)."""
+        if self.period is not None:
+            no = parts.n_owned
+            parts.x[:no, 0] = np.mod(parts.x[:no, 0], self.period)
+
+    def _shift_images(self, parts: Particles, starts, counts) -> None:
+        """Shift the ghosts received across the periodic seam by the period: those from the
+        left neighbour on the first rank by -period, those from the right on the last by
+        +period."""
+        if self.period is None:
+            return
+        if self.rank == 0:
+            parts.x[starts[0]:starts[0] + counts[0], 0] -= self.period
+        if self.rank == self.size - 1:
+            parts.x[starts[1]:starts[1] + counts[1], 0] += self.period
 
     # ---- strips
     @property
@@ -170,7 +216,7 @@ class Distributor:
         Each rank sends its owned abscissae and weights to all (an Allgatherv at the rare
         rebalance); every rank then computes the same edges.
         """
-        if self.size == 1:
+        if self.size == 1 or self.period is not None:
             return
         x = np.ascontiguousarray(parts.owned("x")[:, 0])
         w = WORK_WEIGHT[parts.owned("kind")]
@@ -223,10 +269,14 @@ class Distributor:
         :meth:`refresh_halo` sends only positions, velocities and deviators each step.
         """
         parts.n = parts.n_owned
-        if self.size == 1:
+        if self.size == 1 and self.period is None:
             return
         MPI = self.MPI
         lo, hi = self.bounds
+        if self.period is not None:
+            # the outer strips end at the period's ends, where the images begin
+            lo = 0.0 if self.rank == 0 else lo
+            hi = self.period if self.rank == self.size - 1 else hi
         no = parts.n_owned
         ml, mr = halo_masks(parts.x[:no, 0], lo, hi, width)
         ml &= self.left != MPI.PROC_NULL
@@ -273,6 +323,7 @@ class Distributor:
         self._send_buf = (np.empty((nsend[0], gw)), np.empty((nsend[1], gw)))
         self._recv_buf = (np.empty((nrecv[0], gw)), np.empty((nrecv[1], gw)))
         self._recv_start = starts
+        # positions (and the periodic images' shift) come with the first refresh
         self.refresh_halo(parts)
         # new ghosts start their displacement count where they are
         parts.xref[no:total] = parts.x[no:total]
@@ -281,7 +332,7 @@ class Distributor:
         """Copy the per-step ghost fields of the owners (x, v, rho and those the physics asks
         for, :data:`psph.fields.FIELDS` with ``halo = "step"``) into the ghosts: one message
         each way per side."""
-        if self.size == 1:
+        if self.size == 1 and self.period is None:
             return
         MPI = self.MPI
         reqs = []
@@ -293,6 +344,8 @@ class Distributor:
         MPI.Request.Waitall(reqs)
         for blk in (0, 1):
             unpack_fields(self._ghost_views, self._recv_start[blk], self._recv_buf[blk])
+        self._shift_images(parts, self._recv_start, (len(self._recv_buf[0]),
+                                                     len(self._recv_buf[1])))
 
     # ---- reductions
     def max2(self, a: float, b: float) -> tuple[float, float]:

@@ -147,9 +147,13 @@ def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, up, su
 def height_axis(cfg, faces) -> np.ndarray:
     """(cos theta, sin theta, z_ref) of the height against gravity z = y cos theta - x sin
     theta - z_ref, theta = ``scene.slope_deg``, z_ref the height of the floor's lowest end
-    (0 on a level floor), so that E_p = sum m z / sum m z(0) stays positive on a slope."""
+    (0 on a level floor), so that E_p = sum m z / sum m z(0) stays positive on a slope.  A
+    periodic x has no lowest end: there z = y cos theta, the height above the floor (the
+    work of gravity along the slope is not counted)."""
     th = np.radians(cfg.scene.slope_deg)
     c, s = np.cos(th), np.sin(th)
+    if cfg.scene.periodic_x:
+        return np.array([c, 0.0, 0.0])
     ends = [-x * s for x in faces[:2] if np.isfinite(x)]
     return np.array([c, s, min(ends) if s != 0.0 else 0.0])
 

@@ -113,7 +113,10 @@ def check(rec: dict, cfg, dt_rest: float, n_granular: int,
         return ("time-step collapse", f"dt = {rec['dt']:.3g} s < guards.dt_floor x "
                 f"{dt_rest:.3g} s")
     e = rec["Ep"] + 0.5 * rec["Ek"]
-    if e > e0 + g.energy_rise:
+    # a periodic slope feeds the flow without end (E_p counts the height above the floor
+    # only): no energy bound holds there
+    open_source = cfg.scene.periodic_x and cfg.scene.slope_deg != 0.0
+    if e > e0 + g.energy_rise and not open_source:
         return ("energy rise", f"E_p + E_k/2 = {e:.4g} > its initial {e0:.4g} + "
                 f"guards.energy_rise = {e0 + g.energy_rise:.4g} (the scheme is unstable: "
                 f"lower sph.cfl)")

@@ -161,7 +161,7 @@ class Simulation:
         self.skin = sph.skin_over_d * sph.d
         # ghosts must carry correct positions out to 3h from the strip (density of the
         # neighbours' neighbours), plus the skin the lists tolerate
-        self.halo_width = 3.0 * self.h + self.skin
+        self.halo_width = cfg.halo_width
         self.nlist = NeighbourList(self.h + self.skin)
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
@@ -181,6 +181,8 @@ class Simulation:
         #: and the largest over all ranks after the last step (psph.driver.StopRequest)
         self.stop_request = 0.0
         self.stop = 0.0
+        if cfg.scene.periodic_x:
+            dist.set_period(cfg.period)
         self._init_decomposition()
         self.refresh_derived()
         self.vmax = self._global_vmax()
@@ -190,7 +192,7 @@ class Simulation:
     def _init_decomposition(self) -> None:
         dist = self.dist
         dist.rebalance(self.parts, self.halo_width)
-        self.n_rebalances += dist.size > 1
+        self.n_rebalances += dist.size > 1 and dist.period is None
         self._rebuild()
 
     def _rebuild(self) -> None:
@@ -199,9 +201,10 @@ class Simulation:
         p, dist = self.parts, self.dist
         if self.cfg.scene.outflow:
             self.n_outflow += outflow(p, self.y_out)
+        dist.wrap(p)
         dist.migrate(p)
         imb = dist.measure_imbalance(p)
-        if imb > self.cfg.parallel.rebalance_threshold:
+        if imb > self.cfg.parallel.rebalance_threshold and dist.period is None:
             dist.rebalance(p, self.halo_width)
             dist.migrate(p)
             dist.measure_imbalance(p)

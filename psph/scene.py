@@ -49,11 +49,13 @@ class Scene:
         return int(np.count_nonzero(self.kind == GRANULAR))
 
 
-def lattice_points(nx: int, ny: int, d: float, lattice: str) -> np.ndarray:
+def lattice_points(nx: int, ny: int, d: float, lattice: str,
+                   periodic: bool = False) -> np.ndarray:
     """Points of an ``nx`` by ``ny`` lattice of spacing ``d`` filling [0, nx d] x [0, ..].
 
     Square: cell centres ((i + 1/2) d, (j + 1/2) d).  Hexagonal: rows d sqrt(3)/2 apart,
-    odd rows shifted by d/2.
+    odd rows shifted by d/2; they hold nx - 1 particles, or nx in a ``periodic`` x of period
+    nx d (the last one wrapped to x = 0).
     """
     i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
     if lattice == "square":
@@ -62,6 +64,9 @@ def lattice_points(nx: int, ny: int, d: float, lattice: str) -> np.ndarray:
         dy = d * math.sqrt(3.0) / 2.0
         px = (i + 0.5 + 0.5 * (j % 2)) * d
         py = (j + 0.5) * dy
+        if periodic:
+            px = np.mod(px, nx * d)
+            return np.column_stack([px.ravel(), py.ravel()]).astype(np.float64)
         keep = ~((j % 2 == 1) & (i == nx - 1))  # odd rows hold nx - 1 particles
         return np.column_stack([px[keep], py[keep]]).astype(np.float64)
     return np.column_stack([px.ravel(), py.ravel()]).astype(np.float64)
@@ -91,7 +96,8 @@ def initial_k0(cfg: Config) -> float:
 def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
     """Geostatic stress normal to the floor q = -sigma_yy = rho0 g cos(theta) (H0 - y), Pa.
 
-    Inside the column's footprint (walls included), 0 elsewhere and above the column.
+    Inside the column's footprint (walls included; all of a periodic floor), 0 elsewhere and
+    above the column.
     """
     sc = cfg.scene
     d = cfg.sph.d
@@ -117,13 +123,24 @@ def initial_density(cfg: Config, pos: np.ndarray) -> np.ndarray:
 def initial_deviator(cfg: Config, pos: np.ndarray) -> np.ndarray:
     """Initial deviator (xx, yy, xy) of the geostatic stress sigma_xx = k0 sigma_yy.
 
-    s_xx = -s_yy = q (1 - k0)/2, s_xy = 0; zero for the isotropic k0 = 1.
+    s_xx = -s_yy = q (1 - k0)/2, s_xy = 0; zero for the isotropic k0 = 1.  A periodic layer
+    on a slope (an infinite slope) starts in equilibrium with the shear stress that holds it,
+    s_xy = rho0 g sin(theta) (H0 - y), where the model holds a static shear stress.
     """
     out = np.zeros((len(pos), 3))
-    half = 0.5 * (1.0 - initial_k0(cfg)) * overburden(cfg, pos)
+    q = overburden(cfg, pos)
+    half = 0.5 * (1.0 - initial_k0(cfg)) * q
     out[:, 0] = half
     out[:, 1] = -half
+    if cfg.scene.periodic_x and _holds_shear(cfg):
+        # d sigma_xy/dy + rho0 g_x = 0 with sigma_xy = 0 at the top: q g_x / (g cos theta)
+        out[:, 2] = q * cfg.gravity[0] / -cfg.gravity[1]
     return out
+
+
+def _holds_shear(cfg: Config) -> bool:
+    from .physics import model_class
+    return model_class(cfg).holds_shear
 
 
 def floor_columns(cfg: Config) -> tuple[int, int]:
@@ -164,7 +181,7 @@ def build(cfg: Config) -> Scene:
         ny = max(1, round(sc.height / d))
     else:
         ny = max(1, round(sc.height / (d * math.sqrt(3.0) / 2.0)))
-    col = lattice_points(nx, ny, d, sc.lattice)
+    col = lattice_points(nx, ny, d, sc.lattice, sc.periodic_x)
 
     i0, i1 = floor_columns(cfg)
     bnd = []

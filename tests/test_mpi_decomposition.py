@@ -146,3 +146,30 @@ def test_halo_messages_carry_only_the_fields_the_physics_needs(psi, width):
     assert sent and all(shape[1] == width for shape in sent)
     assert sum(b.nbytes for b in dist._send_buf) == \
         8 * width * sum(len(i) for i in dist._send_idx)
+
+
+@pytest.mark.mpi(min_size=2)
+def test_a_periodic_flow_is_decomposition_independent():
+    # a layer flowing down a 40 deg periodic slope: grains cross the seam between the last
+    # strip and the first, and wrap, on any number of ranks
+    from mpi4py import MPI
+    cfg = load(None, ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.04",
+                      "scene.height=0.01", "sph.d=1e-3", "sph.cs=20.0",
+                      'material.model="drucker_prager"', 'sph.gradient_correction="strain"',
+                      "scene.slope_deg=40"])
+    dist = Distributor(MPI.COMM_WORLD)
+    par = Simulation(cfg, dist, *initial_share(cfg, dist))
+    solo = serial_dist()
+    ser = Simulation(cfg, solo, *initial_share(cfg, solo))
+    x0 = by_id(solo, ser.parts)["x"]
+    for _ in range(3000):
+        par.step()
+        ser.step()
+    a = by_id(dist, par.parts)
+    b = by_id(solo, ser.parts)
+    np.testing.assert_array_equal(a["id"], b["id"])
+    for f in FIELDS:
+        assert np.array_equal(a[f], b[f]), f"{f} differs: max |diff| {np.abs(a[f] - b[f]).max()}"
+    # grains crossed the period's end and were wrapped back to its start
+    assert np.any(b["x"][:, 0] < x0[:, 0] - cfg.sph.d)
+    assert dist.comm.allreduce(par.n_rebuilds) > dist.size * 2

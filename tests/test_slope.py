@@ -75,3 +75,32 @@ def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate(tmp_path):
     coulomb = g * (math.sin(th) - math.cos(th) * math.tan(math.radians(phi)))
     assert abs(a / davis - 1.0) < 0.05, (a, davis, coulomb)
     assert abs(a / coulomb - 1.0) > 0.3
+
+
+def _layer_top_shift(tmp_path, theta):
+    cfg = load(None, ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.04",
+                      "scene.height=0.01", "sph.d=1e-3", "sph.cs=20.0",
+                      'material.model="drucker_prager"', 'sph.gradient_correction="strain"',
+                      f"scene.slope_deg={theta}", "time.tb_end=20",
+                      "output.snapshot_every_tb=5"])
+    path = tmp_path / f"layer{theta}.h5"
+    run(cfg, serial_dist(), str(path), quiet=True)
+    with h5py.File(path, "r") as f:
+        names = complete_snapshots(f)
+        first, last = f["snapshots"][names[0]], f["snapshots"][names[-1]]
+        o0, o1 = np.argsort(first["id"][:]), np.argsort(last["id"][:])
+        x0, x1 = first["x"][:][o0], last["x"][:][o1]
+        gran = first["kind"][:][o0] == 0
+        assert last.attrs["tb"] == pytest.approx(20.0, abs=0.01)
+    top = gran & (x0[:, 1] > x0[gran, 1].max() - cfg.sph.d)
+    dx = x1 - x0
+    dx[:, 0] = (dx[:, 0] + 0.5 * cfg.period) % cfg.period - 0.5 * cfg.period
+    return np.hypot(dx[top, 0], dx[top, 1]).max() / cfg.sph.d
+
+
+def test_a_periodic_layer_on_a_gentle_slope_stays_at_rest(tmp_path):
+    # An infinite Drucker-Prager layer (phi = 28 deg) that starts in equilibrium with
+    # sigma_xx = sigma_yy holds while tan(theta) < 3 alpha_phi (theta < 24.4 deg, D8); at
+    # 20 deg its top moves 0.014 d in t_b = 20 (docs/validation.md §7; at 23 deg = phi - 5,
+    # 1.9 d: the start's pressure oscillation takes it past the limit).
+    assert _layer_top_shift(tmp_path, 20.0) < 0.5

@@ -8,7 +8,7 @@ Adding a stress model is one new module here and one line in :data:`STRESS_MODEL
 from __future__ import annotations
 
 from ..keys import Key
-from . import density, drucker_prager, hypoplastic, kernel, maxwell, side_walls, wall_faces
+from . import density, drucker_prager, hypoplastic, kernel, maxwell, mu_i, side_walls, wall_faces
 from . import wall_damping, wall_stress
 from .component import Component, StressModel
 
@@ -17,6 +17,7 @@ from .component import Component, StressModel
 STRESS_MODELS: dict[str, tuple[type[StressModel], ...]] = {
     "hypoplastic": (hypoplastic.Stationary, maxwell.Maxwell),
     "drucker_prager": (drucker_prager.DruckerPrager,),
+    "mu_i": (mu_i.MuI,),
 }
 
 #: sph.density -> density treatment.

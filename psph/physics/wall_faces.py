@@ -38,6 +38,9 @@ def faces_of(cfg) -> Faces:
     walls' height is :func:`psph.scene.side_wall_rows`.
     """
     sc, d = cfg.scene, cfg.sph.d
+    if sc.periodic_x:
+        # a periodic floor has no ends, and there are no side walls
+        return Faces(-np.inf, np.inf, -np.inf, np.inf, -np.inf)
     walls = set(sc.walls)
     fl = cfg.floor_length
     if "right" in walls:
