@@ -1,0 +1,82 @@
+"""Steady mu(I) flow down an incline against Bagnold's analytic profile (docs/validation.md §7).
+
+A periodic layer (scene.periodic_x) of the mu(I) model on a slope theta with
+mu_s < tan(theta) < mu_2 flows, in the continuum, at the inertial number
+I = I_0 (tan theta - mu_s) / (mu_2 - tan theta) at every depth, with
+u(y) = (2/3) (I / d_g) sqrt(rho0 g cos(theta) / rho_s) (H^{3/2} - (H - y)^{3/2}) and a depth
+average of 3/5 of the surface speed.  This runs the layer and prints, at every snapshot, its
+mean speed and the RMS of its row-averaged profile against Bagnold's (relative to the
+analytic surface speed).  Usage:
+
+    .venv/bin/python scripts/bagnold.py [--theta 25] [--tb 30] [--set KEY=VALUE ...]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import tempfile
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from psph.config import load  # noqa: E402
+from psph.decomposition import Distributor  # noqa: E402
+from psph.driver import run  # noqa: E402
+
+
+def bagnold(y, depth, theta_deg, mu_s, mu_2, i0, grain_d, rho0, rho_s, g):
+    """Bagnold's steady velocity u(y) of a mu(I) layer of ``depth`` on a slope (m/s)."""
+    t = math.tan(math.radians(theta_deg))
+    i_num = i0 * (t - mu_s) / (mu_2 - t)
+    c = (2.0 / 3.0) * (i_num / grain_d) * math.sqrt(rho0 * g * math.cos(math.radians(theta_deg))
+                                                    / rho_s)
+    return c * (depth ** 1.5 - np.clip(depth - y, 0.0, None) ** 1.5)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--theta", type=float, default=25.0)
+    ap.add_argument("--tb", type=float, default=30.0)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    a = ap.parse_args()
+    base = ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.03",
+            "scene.height=0.02", "sph.d=1e-3", "sph.cs=20.0", 'material.model="mu_i"',
+            'sph.gradient_correction="strain"', f"scene.slope_deg={a.theta}",
+            f"time.tb_end={a.tb}", "output.snapshot_every_tb=5"]
+    cfg = load(None, base + a.overrides)
+    mat, sc = cfg.material, cfg.scene
+    if not mat.mu_s < math.tan(math.radians(a.theta)) < mat.mu_2:
+        sys.exit(f"bagnold: tan(theta) must lie between mu_s = {mat.mu_s} and mu_2 = {mat.mu_2}")
+    dist = Distributor()
+    path = os.path.join(tempfile.mkdtemp(), "bagnold.h5")
+    run(cfg, dist, path, quiet=True)
+    if dist.rank:
+        return
+    depth = sc.height
+    dy = cfg.sph.d * math.sqrt(3.0) / 2.0 if sc.lattice == "hex" else cfg.sph.d
+    args = (depth, a.theta, mat.mu_s, mat.mu_2, mat.i0, mat.grain_d, cfg.rho0, mat.rho_s,
+            sc.g)
+    u_top = float(bagnold(np.array([depth]), *args)[0])
+    print(f"theta {a.theta} deg: analytic depth-averaged speed {0.6 * u_top:.4g} m/s, "
+          f"surface {u_top:.4g} m/s")
+    with h5py.File(path, "r") as f:
+        for name in sorted(f["snapshots"]):
+            g = f["snapshots"][name]
+            gran = g["kind"][:] == 0
+            x, v = g["x"][:][gran], g["v"][:][gran]
+            rows = np.floor(x[:, 1] / dy).astype(int)
+            keep = [r for r in range(int(round(depth / dy))) if np.any(rows == r)]
+            prof = np.array([v[rows == r, 0].mean() for r in keep])
+            yr = (np.array(keep) + 0.5) * dy
+            rms = np.sqrt(np.mean((prof - bagnold(yr, *args)) ** 2)) / u_top
+            print(f"t_b {g.attrs['tb']:6.2f}  mean u {v[:, 0].mean():8.4f} m/s "
+                  f"({v[:, 0].mean() / (0.6 * u_top):6.3f} of analytic)  profile RMS "
+                  f"{rms:6.3f} of the surface speed  top {x[:, 1].max() * 1e3:6.2f} mm")
+
+
+if __name__ == "__main__":
+    main()
