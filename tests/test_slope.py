@@ -77,10 +77,10 @@ def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate(tmp_path):
     assert abs(a / coulomb - 1.0) > 0.3
 
 
-def _layer_top_shift(tmp_path, theta):
+def _layer_top_shift(tmp_path, theta, model="drucker_prager"):
     cfg = load(None, ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.04",
                       "scene.height=0.01", "sph.d=1e-3", "sph.cs=20.0",
-                      'material.model="drucker_prager"', 'sph.gradient_correction="strain"',
+                      f'material.model="{model}"', 'sph.gradient_correction="strain"',
                       f"scene.slope_deg={theta}", "time.tb_end=20",
                       "output.snapshot_every_tb=5"])
     path = tmp_path / f"layer{theta}.h5"
@@ -104,3 +104,11 @@ def test_a_periodic_layer_on_a_gentle_slope_stays_at_rest(tmp_path):
     # 20 deg its top moves 0.014 d in t_b = 20 (docs/validation.md §7; at 23 deg = phi - 5,
     # 1.9 d: the start's pressure oscillation takes it past the limit).
     assert _layer_top_shift(tmp_path, 20.0) < 0.5
+
+
+def test_a_mu_i_layer_five_degrees_below_its_static_angle_stays_at_rest(tmp_path):
+    # mu(I) caps sqrt(J2) at mu(I) P, which in simple shear with sigma_xx = sigma_yy is
+    # tau / P: its static angle is atan(mu_s) = 20.8 deg for mu_s = 0.38.  At 15.8 deg the
+    # layer's top moves 0.012 d in t_b = 20 (docs/validation.md §7).
+    theta = math.degrees(math.atan(0.38)) - 5.0
+    assert _layer_top_shift(tmp_path, theta, "mu_i") < 0.5

@@ -1,0 +1,116 @@
+"""Runout and height of a collapse against resolution, read by three front rules, with the
+observed order (docs/validation.md §6).
+
+Usage:
+    .venv/bin/python scripts/convergence.py [SCENE.toml] --d 5e-3 2.5e-3 1.25e-3 0.625e-3
+        [--set k=v ...] [--tb 6] [--ranks 1] [--keep DIR]
+    .venv/bin/python scripts/convergence.py --files A.h5 B.h5 ...     (runs already made)
+
+Each resolution is run (the built-in default scene without a SCENE) to ``--tb``; from its last
+snapshot:
+
+- ``connected``: the front of the connected deposit (grains within 1.5 d of each other,
+  :func:`psph.diagnostics.connected_deposit`), the rule of ``scripts/stopping.py``;
+- ``depth >= delta``: the far edge (x + d/2) of the farthest connected grain whose top
+  (y + d/2) stands at least ``delta`` above the floor, for delta = 2 % and 5 % of H0.  A
+  threshold in metres does not move as the grains shrink, where the grain rule reaches a
+  grain further, into a thinner tail, at each refinement; where d/2 >= delta every grain
+  counts and the rule is the connected one;
+- the height at the wall, H/H0: the top of the material over the first 2.5 % of L0.
+
+Then, for the three finest runs, the observed order p = log2(|R2 - R1| / |R3 - R2|) of each
+measure (d halving each time) and the change between the two finest as a share of the finest.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+
+import h5py
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from psph.diagnostics import connected_deposit  # noqa: E402
+from psph.io import complete_snapshots  # noqa: E402
+
+DEPTHS = (0.02, 0.05)
+
+
+def measure(path: str) -> dict:
+    """The front by each rule ((L - L0)/L0) and H/H0 of a run file's last snapshot."""
+    import tomllib
+    with h5py.File(path, "r") as f:
+        last = f["snapshots"][complete_snapshots(f)[-1]]
+        kind = last["kind"][:]
+        x = last["x"][:][kind == 0]
+        cfg = tomllib.loads(f.attrs["config"])
+    d = cfg["sph"]["d"]
+    L0 = cfg.get("scene", {}).get("length", 0.1)
+    H0 = cfg.get("scene", {}).get("height", 0.05)
+    keep = connected_deposit(x, d)
+    xs = x[keep]
+    out = {"d": d, "L0/d": L0 / d, "connected": (xs[:, 0].max() + 0.5 * d - L0) / L0}
+    top = xs[:, 1] + 0.5 * d
+    for frac in DEPTHS:
+        deep = top >= frac * H0
+        out[f"depth >= {frac:.0%} H0"] = (xs[deep, 0].max() + 0.5 * d - L0) / L0
+    # the top of the material over the first 2.5 % of L0 from the wall
+    out["H/H0"] = top[xs[:, 0] - 0.5 * d < 0.025 * L0].max() / H0
+    return out
+
+
+def orders(rows: list[dict], key: str) -> tuple[float, float]:
+    """(observed order, last change / last value) of ``key`` over the three finest rows."""
+    r1, r2, r3 = (row[key] for row in rows[-3:])
+    a, b = abs(r2 - r1), abs(r3 - r2)
+    p = math.log2(a / b) if a > 0 and b > 0 else float("nan")
+    return p, b / abs(r3)
+
+
+def run(scene, d, sets, tb, ranks, path) -> None:
+    cmd = [sys.executable, "-m", "psph"] + ([scene] if scene else [])
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks)] + cmd
+    for s in list(sets) + [f"sph.d={d}", f"time.tb_end={tb}", "output.snapshot_every_tb=1.0"]:
+        cmd += ["--set", s]
+    subprocess.run(cmd + ["--quiet", "--overwrite", "--output", path], check=True, cwd=ROOT)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("scene", nargs="?")
+    ap.add_argument("--d", type=float, nargs="+", default=[])
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    ap.add_argument("--tb", type=float, default=6.0)
+    ap.add_argument("--ranks", type=int, default=1)
+    ap.add_argument("--keep", help="folder for the run files (default: a scratch folder)")
+    ap.add_argument("--files", nargs="+", default=[])
+    a = ap.parse_args()
+    files = list(a.files)
+    if a.d:
+        folder = a.keep or tempfile.mkdtemp()
+        os.makedirs(folder, exist_ok=True)
+        for d in sorted(a.d, reverse=True):
+            path = os.path.join(folder, f"run_d{d:g}.h5")
+            run(a.scene, d, a.overrides, a.tb, a.ranks, path)
+            files.append(path)
+    rows = sorted((measure(p) for p in files), key=lambda r: -r["d"])
+    keys = ["connected"] + [f"depth >= {f:.0%} H0" for f in DEPTHS] + ["H/H0"]
+    print("| L0/d | " + " | ".join(keys) + " |")
+    print("|---" * (len(keys) + 1) + "|")
+    for r in rows:
+        print(f"| {r['L0/d']:.0f} | " + " | ".join(f"{r[k]:.3f}" for k in keys) + " |")
+    if len(rows) >= 3:
+        res = [orders(rows, k) for k in keys]
+        print("| observed order | " + " | ".join(f"{p:.2f}" for p, _ in res) + " |")
+        print("| last change / value | " + " | ".join(f"{c:.1%}" for _, c in res) + " |")
+
+
+if __name__ == "__main__":
+    main()
