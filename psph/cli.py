@@ -9,13 +9,14 @@ import argparse
 import os
 import sys
 
-#: The built-in default scene: the paper's column (geometry, material, kernel) at a coarser
-#: resolution and a softer sound speed, with the Maxwell form of the paper's deviator (D18):
-#: the recommended setting of the speed-against-error sweep (docs/performance.md), about
-#: 1.5 minutes on one core.  run/paper_column.toml holds the paper's full settings.
+#: The built-in default scene: the paper's column (geometry, kernel) at a coarser resolution
+#: and a softer sound speed, with the schema's recommended stress model, mu(I) with the
+#: strain-rate correction (docs/validation.md §6), run to t_b = 6, by which the sand has come
+#: to rest (E_k below 1e-3 of its peak).  About 2 minutes on one core.  run/paper_column.toml holds the paper's settings
+#: and its hypoplastic model as printed.
 DEFAULT_SCENE = {
     "sph": {"d": 1.4e-3, "cs": 60.0},
-    "material": {"deviator": "maxwell"},
+    "time": {"tb_end": 6.0},
 }
 
 

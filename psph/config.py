@@ -72,10 +72,11 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                              "plane strain, no side walls", nonneg),
     },
     "material": {
-        "model": Key("hypoplastic", str, "-",
-                     "stress model: the paper's stationary hypoplastic deviator (4)/(17), "
-                     "the elastic-perfectly-plastic Drucker-Prager model of Bui et al. (2008), "
-                     "or the elasto-viscoplastic mu(I) rheology of Jop et al. (2006)",
+        "model": Key("mu_i", str, "-",
+                     "stress model: the elasto-viscoplastic mu(I) rheology of Jop et al. "
+                     "(2006), the recommended default (docs/validation.md §6); the paper's "
+                     "stationary hypoplastic deviator (4)/(17); or the elastic-perfectly-plastic "
+                     "Drucker-Prager model of Bui et al. (2008)",
                      None, tuple(physics.STRESS_MODELS)),
         "rho_s": Key(2650.0, float, "kg/m^3", "grain (solid) density", positive),
         "porosity": Key(0.35, float, "-", "porosity; rho0 = (1 - porosity) rho_s", open01),
@@ -89,10 +90,13 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
         "density": Key("continuity", str, "-",
                        "density from the continuity equation (1), or by summation (15) as "
                        "in the paper", None, tuple(physics.DENSITIES)),
-        "gradient_correction": Key("none", str, "-",
+        "gradient_correction": Key("auto", str, "-",
                                    "where gradients are multiplied by the inverse moment matrix: "
                                    "nowhere, in the strain rate only, or also in the momentum "
-                                   "equation (symmetrised)", None, ("none", "strain", "all")),
+                                   "equation (symmetrised); auto is 'strain' for the elastic "
+                                   "models (mu_i, drucker_prager), which need accurate strain "
+                                   "rates, and 'none' for the paper's hypoplastic model",
+                                   None, ("auto", "none", "strain", "all")),
         "alpha_visc": Key(0.01, float, "-", "Monaghan artificial viscosity a_mu", nonneg),
         "eps_visc": Key(0.001, float, "-", "artificial viscosity e_r", positive),
         "verlet_reset": Key(50, int, "-", "a first-order Verlet step every this many steps",
@@ -341,6 +345,10 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
                 values[sec][key] = _coerce(source, sec, key, SCHEMA[sec][key], value)
                 if source != "data":
                     explicit.add(f"{sec}.{key}")
+    if values["sph"]["gradient_correction"] == "auto":
+        # resolved here, so that the run file records the choice made
+        values["sph"]["gradient_correction"] = \
+            "none" if values["material"]["model"] == "hypoplastic" else "strain"
     cfg = Config(values, explicit)
     _check_consistency(cfg, path or ("--set" if overrides else "defaults"))
     return cfg

@@ -16,7 +16,9 @@ snapshot:
   threshold in metres does not move as the grains shrink, where the grain rule reaches a
   grain further, into a thinner tail, at each refinement; where d/2 >= delta every grain
   counts and the rule is the connected one;
-- the height at the wall, H/H0: the top of the material over the first 2.5 % of L0.
+- the height at the wall, H/H0: the top of the material over the first 2.5 % of L0;
+- the surface profile: the top of the connected material in bins 5 % of L0 wide, and the RMS
+  of its difference from the next coarser run (as a share of H0).
 
 Then, for the three finest runs, the observed order p = log2(|R2 - R1| / |R3 - R2|) of each
 measure (d halving each time) and the change between the two finest as a share of the finest.
@@ -39,7 +41,9 @@ sys.path.insert(0, ROOT)
 from psph.diagnostics import connected_deposit  # noqa: E402
 from psph.io import complete_snapshots  # noqa: E402
 
-DEPTHS = (0.02, 0.05)
+DEPTHS = (0.02, 0.05, 0.1)
+#: width of the bins of the surface profile compared between resolutions, in L0
+BIN = 0.05
 
 
 def measure(path: str) -> dict:
@@ -62,6 +66,11 @@ def measure(path: str) -> dict:
         out[f"depth >= {frac:.0%} H0"] = (xs[deep, 0].max() + 0.5 * d - L0) / L0
     # the top of the material over the first 2.5 % of L0 from the wall
     out["H/H0"] = top[xs[:, 0] - 0.5 * d < 0.025 * L0].max() / H0
+    nb = int(4.0 / BIN)
+    prof = np.zeros(nb)
+    k = np.minimum((xs[:, 0] / (BIN * L0)).astype(int), nb - 1)
+    np.maximum.at(prof, k, top)
+    out["profile"] = prof / H0
     return out
 
 
@@ -102,14 +111,17 @@ def main() -> None:
             files.append(path)
     rows = sorted((measure(p) for p in files), key=lambda r: -r["d"])
     keys = ["connected"] + [f"depth >= {f:.0%} H0" for f in DEPTHS] + ["H/H0"]
-    print("| L0/d | " + " | ".join(keys) + " |")
-    print("|---" * (len(keys) + 1) + "|")
-    for r in rows:
-        print(f"| {r['L0/d']:.0f} | " + " | ".join(f"{r[k]:.3f}" for k in keys) + " |")
+    print("| L0/d | " + " | ".join(keys) + " | profile RMS vs the coarser run / H0 |")
+    print("|---" * (len(keys) + 2) + "|")
+    for i, r in enumerate(rows):
+        rms = (np.sqrt(np.mean((r["profile"] - rows[i - 1]["profile"]) ** 2)) if i else np.nan)
+        r["profile RMS"] = rms
+        print(f"| {r['L0/d']:.0f} | " + " | ".join(f"{r[k]:.3f}" for k in keys)
+              + f" | {rms:.4f} |")
     if len(rows) >= 3:
         res = [orders(rows, k) for k in keys]
-        print("| observed order | " + " | ".join(f"{p:.2f}" for p, _ in res) + " |")
-        print("| last change / value | " + " | ".join(f"{c:.1%}" for _, c in res) + " |")
+        print("| observed order | " + " | ".join(f"{p:.2f}" for p, _ in res) + " | |")
+        print("| last change / value | " + " | ".join(f"{c:.1%}" for _, c in res) + " | |")
 
 
 if __name__ == "__main__":

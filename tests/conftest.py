@@ -7,9 +7,11 @@ from psph.config import load
 
 @pytest.fixture
 def small_cfg():
-    """A coarse column: fast, still many particles per side."""
+    """A coarse column: fast, still many particles per side.  The paper's hypoplastic model,
+    for which the tests that use it were sized (the schema's default is mu(I))."""
     def make(*overrides):
-        return load(None, ["sph.d=2.5e-3", "sph.cs=20.0", *overrides])
+        return load(None, ["sph.d=2.5e-3", "sph.cs=20.0", 'material.model="hypoplastic"',
+                           *overrides])
     return make
 
 

@@ -84,9 +84,11 @@ def test_dilatancy_and_k0_checks(overrides, words):
     (["material.model=\"drucker_prager\"", "material.c0=0.2"], ["material.c0"],
      "hypoplastic (stationary)"),
     (["material.psi_deg=5"], ["material.psi_deg"], "drucker_prager"),
-    (["material.k0=0.5"], ["material.k0"], "hypoplastic (maxwell)"),
-    (["material.deviator=\"maxwell\"", "material.visc_cap=1.0"], ["material.visc_cap"],
-     "hypoplastic (stationary)"),
+    (["material.model=\"hypoplastic\"", "material.k0=0.5"], ["material.k0"],
+     "hypoplastic (maxwell)"),
+    (["material.model=\"hypoplastic\"", "material.deviator=\"maxwell\"",
+      "material.visc_cap=1.0"], ["material.visc_cap"], "hypoplastic (stationary)"),
+    (["material.mu_s=0.5"], [], ""),
     (["material.model=\"drucker_prager\"", "material.deviator=\"paper\"",
       "material.visc_cap=1.0"], ["material.deviator", "material.visc_cap"], "hypoplastic"),
     (["sph.density=\"summation\"", "sph.density_floor=false"], ["sph.density_floor"],
@@ -134,3 +136,15 @@ def test_walls_thinner_than_the_kernel_are_refused():
     with pytest.raises(ConfigError, match="scene.wall_layers = 2: .* at least 3"):
         load(None, ["sph.h_over_d=2.6"])
     load(None, ["sph.h_over_d=2.6", "scene.wall_layers=3"])
+
+
+def test_the_recommended_model_is_the_default_and_auto_picks_its_correction():
+    cfg = load(None)
+    assert cfg.material.model == "mu_i" and cfg.sph.gradient_correction == "strain"
+    assert load(None, ['material.model="drucker_prager"']).sph.gradient_correction == "strain"
+    # the paper's model as printed has no correction, and an explicit choice stands
+    assert load(None, ['material.model="hypoplastic"']).sph.gradient_correction == "none"
+    assert load(None, ['sph.gradient_correction="none"']).sph.gradient_correction == "none"
+    paper = load(os.path.join(RUN_DIR, "paper_column.toml"))
+    assert paper.material.model == "hypoplastic" and paper.sph.gradient_correction == "none"
+    assert paper.material.deviator == "implicit"

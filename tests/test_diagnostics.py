@@ -12,7 +12,8 @@ from psph.io import read_diagnostics
 
 from conftest import serial_dist
 
-BOX = ['scene.walls=["left", "right", "floor"]', 'material.deviator="maxwell"']
+BOX = ['scene.walls=["left", "right", "floor"]', 'material.model="hypoplastic"',
+       'material.deviator="maxwell"']
 
 
 def make(*sets):

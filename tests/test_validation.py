@@ -1,6 +1,8 @@
-"""A small validation case in the suite: the Bui et al. (2008) rod collapse with the
+"""Small validation cases in the suite: the recommended model (the schema default, mu(I)) in
+the default scene at d = L0/40 against the experiments and plane-strain simulations of
+collapses (../shared/seed/collapse-scaling.md); and the Bui et al. (2008) rod collapse with the
 Drucker-Prager model of run/bui2008.toml at a coarse resolution (d = 5 mm, to its t_b = 6),
-against a stored expectation.
+against a stored expectation (a regression test) and loosely against the experiment.
 
 The expectation (tests/data/bui2008_small.json) was produced by this very case; the tolerances
 are stated there. The test also checks the run against the experiment with a loose bound.
@@ -63,3 +65,33 @@ def test_deposit_extent_lives_in_the_package():
     # the scripts and the run summary use one rule
     from psph.diagnostics import deposit_extent
     assert runs.deposit_extent is deposit_extent
+
+
+def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp_path):
+    # The default scene (a = 0.5) with the schema's model, mu(I), at d = L0/40, to t_b = 6.
+    # a < 1: the top of the column is left intact, H/H0 = 1 (Lube et al. 2005); the runout
+    # (L - L0)/L0 lies in the plane-strain band 0.65-1.25 and in Lube et al.'s narrow-channel
+    # 1.2-1.8 a = 0.6-0.9; the flow stops (Lajeunesse et al. 2005: by about t_b = 3-4;
+    # here E_k below 1e-2 of its peak by t_b = 6), and hardly a grain is left outside the
+    # deposit.  Measured: 0.864, H/H0 0.98, E_k/peak 4.7e-3 at t_b = 6, 0.33 % outside.
+    import h5py
+    from psph.diagnostics import connected_deposit
+    from psph.io import complete_snapshots, read_diagnostics
+    path = tmp_path / "default.h5"
+    r = psph("--quiet", "--set", "sph.d=2.5e-3", "--set", "output.snapshot_every_tb=6.0",
+             "--output", str(path))
+    assert r.returncode == 0, r.stderr
+    with h5py.File(path, "r") as f:
+        rec = read_diagnostics(f)
+        last = f["snapshots"][complete_snapshots(f)[-1]]
+        x = last["x"][:][last["kind"][:] == 0]
+        assert "mu_i" in f.attrs["config"]
+    d, L0, H0 = 2.5e-3, 0.1, 0.05
+    keep = connected_deposit(x, d)
+    runout = (x[keep, 0].max() + 0.5 * d - L0) / L0
+    height = (x[keep, 1][x[keep, 0] - 0.5 * d < 0.025 * L0].max() + 0.5 * d) / H0
+    assert 0.65 <= runout <= 1.25 and 0.6 <= runout <= 0.9, runout
+    assert height > 0.95, height
+    assert rec["tb"][-1] == pytest.approx(6.0, abs=0.01)
+    assert rec["Ek"][-1] < 1e-2 * rec["Ek"].max()
+    assert np.count_nonzero(~keep) < 0.01 * len(x)
