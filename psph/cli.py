@@ -12,7 +12,7 @@ import sys
 #: The built-in default scene: the paper's column (geometry, kernel) at a coarser resolution
 #: and a softer sound speed, with the schema's recommended stress model, mu(I) with the
 #: strain-rate correction (docs/validation.md §6), run to t_b = 6, by which the sand has come
-#: to rest (E_k below 1e-3 of its peak).  About 2 minutes on one core.  run/paper_column.toml holds the paper's settings
+#: to rest (E_k below 1e-3 of its peak).  About a minute on one core (60 s measured).  run/paper_column.toml holds the paper's settings
 #: and its hypoplastic model as printed.
 DEFAULT_SCENE = {
     "sph": {"d": 1.4e-3, "cs": 60.0},
@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
         from .physics import model_class
         print(f"psph: no scene given: running the built-in default (the paper's column at "
               f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, stress model "
-              f"{model_class(cfg).name}, about 1.5 minutes on one core); "
+              f"{model_class(cfg).name}, about a minute on one core); "
               f"run/paper_column.toml has the paper's full settings", flush=True)
 
     from .driver import run
