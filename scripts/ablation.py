@@ -42,8 +42,12 @@ VARIANTS = [
 ]
 
 
+#: the departures are the paper's model's: pinned, as the schema's default is now mu(I)
+PAPER = ['material.model="hypoplastic"']
+
+
 def collapse(overrides, tb_end=3.5):
-    cfg = load(None, ["sph.d=2e-3", "sph.cs=20.0", *overrides])
+    cfg = load(None, ["sph.d=2e-3", "sph.cs=20.0", *PAPER, *overrides])
     sc = scene.build(cfg)
     sim = Simulation(cfg, Distributor(), sc.ids, sc.kind, sc.values)
     p = sim.parts
@@ -60,7 +64,7 @@ def collapse(overrides, tb_end=3.5):
 
 def run(overrides, steps):
     cfg = load(None, ["sph.d=2e-3", "sph.cs=20.0", "scene.walls=[\"left\", \"right\", \"floor\"]",
-                      *overrides])
+                      *PAPER, *overrides])
     sc = scene.build(cfg)
     sim = Simulation(cfg, Distributor(), sc.ids, sc.kind, sc.values)
     p = sim.parts

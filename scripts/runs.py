@@ -54,7 +54,8 @@ def results(path):
     """Final diagnostics, the E_p(t_b) curve, cost and configuration of a run file."""
     with h5py.File(path, "r") as f:
         d = read_diagnostics(f)
-        out = {k: float(d[k][-1]) for k in d}
+        # the scalar series (the wall forces are (n, 2) series, read by the plot)
+        out = {k: float(v[-1]) for k, v in d.items() if np.ndim(v) == 1}
         out["tb_curve"] = d["tb"]
         out["Ep_curve"] = d["Ep"]
         out["wall_s"] = float(f.attrs["wall_s"])
