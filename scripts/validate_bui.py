@@ -36,6 +36,11 @@ MODELS = {
     "drucker_prager": [],
     "hypoplastic": ["material.model=\"hypoplastic\""],
     "hypoplastic_maxwell": ["material.model=\"hypoplastic\"", "material.deviator=\"maxwell\""],
+    # mu_s = the simple-shear friction of the Drucker-Prager match to phi = 19.8 deg,
+    # 3 alpha_phi = 0.333; mu_2 - mu_s and I_0 of Lagree et al. (2011); d_g the rods' mean
+    # diameter (1 and 1.5 mm rods)
+    "mu_i": ["material.model=\"mu_i\"", "material.mu_s=0.333", "material.mu_2=0.613",
+             "material.i0=0.4", "material.grain_d=1.25e-3"],
 }
 
 
