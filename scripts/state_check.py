@@ -78,8 +78,9 @@ def main():
         np.savez(args.save, **data)
         return 0
     ref = np.load(args.compare)
-    bad = 0
+    total = 0
     for name in args.scenes:
+        bad = 0
         st = state_after(SCENES[name], args.steps)
         for k, v in st.items():
             key = f"{name}/{k}"
@@ -101,7 +102,8 @@ def main():
                 bad += 1
         print(f"{name}: {len(st['id'])} particles after {args.steps} steps: "
               f"{'bitwise identical' if not bad else 'DIFFERENT'}", flush=True)
-    return 1 if bad else 0
+        total += bad
+    return 1 if total else 0
 
 
 if __name__ == "__main__":
