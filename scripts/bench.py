@@ -106,7 +106,10 @@ def main():
     results = []
     for n in args.sizes:
         d = d_for(n)
-        cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", *args.overrides])
+        # the paper's column and model, as every figure of docs/performance.md (the schema's
+        # default model is now mu(I)); --set material.model=... times another
+        cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", 'material.model="hypoplastic"',
+                          *args.overrides])
         ids, kind, values = initial_share(cfg, dist)
         sim = Simulation(cfg, dist, ids, kind, values)
         for _ in range(20):                      # compile and settle
