@@ -12,8 +12,8 @@ import sys
 #: The built-in default scene: the paper's column (geometry, kernel) at a coarser resolution
 #: and a softer sound speed, with the schema's recommended stress model, mu(I) with the
 #: strain-rate correction (docs/validation.md §6), run to t_b = 6, by which the sand has come
-#: to rest (E_k below 1e-3 of its peak).  About a minute on one core (60 s measured).  run/paper_column.toml holds the paper's settings
-#: and its hypoplastic model as printed.
+#: to rest (E_k below 1e-3 of its peak).  About a minute on one core (60 s measured).
+#: run/paper_column.toml holds the paper's settings and its hypoplastic model as printed.
 DEFAULT_SCENE = {
     "sph": {"d": 1.4e-3, "cs": 60.0},
     "time": {"tb_end": 6.0},

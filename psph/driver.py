@@ -38,7 +38,10 @@ def compile_kernels(cfg: Config, dist: Distributor) -> None:
     if dist.rank == 0:
         tiny = Config({**cfg.as_dict(),
                        "scene": {**cfg.as_dict()["scene"], "length": 16 * cfg.sph.d,
-                                 "height": 8 * cfg.sph.d, "floor_length": 0.0},
+                                 "height": 8 * cfg.sph.d, "floor_length": 0.0,
+                                 # the kernels are the same; a 16 d period could be too
+                                 # short for the halo (config.check_ranks)
+                                 "periodic_x": False},
                        "time": {**cfg.as_dict()["time"], "max_steps": 2}})
         solo = dist.solo()
         sim = Simulation(tiny, solo, *initial_share(tiny, solo))
