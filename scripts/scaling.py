@@ -24,6 +24,7 @@ PY = os.path.join(ROOT, ".venv", "bin", "python")
 
 CODE = r"""
 import json, sys
+import numpy as np
 from psph.cli import DEFAULT_SCENE
 from psph.config import load
 from psph.decomposition import Distributor
@@ -35,7 +36,8 @@ s = run(cfg, dist, None, quiet=True)
 if dist.rank == 0:
     keep = {k: s[k] for k in ("steps", "loop_s", "wall_s", "n_particles", "phases",
                               "ghost_share", "rebalances", "particle_steps_per_s")}
-    keep["final"] = {k: float(v) for k, v in s["final"].items()}
+    # the scalar diagnostics (the wall forces are vectors)
+    keep["final"] = {k: float(v) for k, v in s["final"].items() if np.ndim(v) == 0}
     print("RESULT " + json.dumps(keep))
 """
 
