@@ -215,9 +215,9 @@ class Config:
     @property
     def floor_length(self) -> float:
         """Floor length, m (the automatic choice when the key is 0)."""
-        fl = self.scene.floor_length
         if self.scene.periodic_x:
             return self.period
+        fl = self.scene.floor_length
         if fl > 0:
             return fl
         # Lube's large-a runout plus a margin; 1 + 3a keeps the plane-strain runouts of tall

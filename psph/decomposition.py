@@ -176,16 +176,16 @@ class Distributor:
             no = parts.n_owned
             parts.x[:no, 0] = np.mod(parts.x[:no, 0], self.period)
 
-    def _shift_images(self, parts: Particles, starts, counts) -> None:
-        """Shift the ghosts received across the periodic seam by the period: those from the
-        left neighbour on the first rank by -period, those from the right on the last by
+    def _shift_images(self, parts: Particles) -> None:
+        """Shift the ghosts just received across the periodic seam by the period: those from
+        the left neighbour on the first rank by -period, those from the right on the last by
         +period."""
         if self.period is None:
             return
-        if self.rank == 0:
-            parts.x[starts[0]:starts[0] + counts[0], 0] -= self.period
-        if self.rank == self.size - 1:
-            parts.x[starts[1]:starts[1] + counts[1], 0] += self.period
+        for blk, side, sign in ((0, 0, -1.0), (1, self.size - 1, 1.0)):
+            if self.rank == side:
+                a = self._recv_start[blk]
+                parts.x[a:a + len(self._recv_buf[blk]), 0] += sign * self.period
 
     # ---- strips
     @property
@@ -344,8 +344,7 @@ class Distributor:
         MPI.Request.Waitall(reqs)
         for blk in (0, 1):
             unpack_fields(self._ghost_views, self._recv_start[blk], self._recv_buf[blk])
-        self._shift_images(parts, self._recv_start, (len(self._recv_buf[0]),
-                                                     len(self._recv_buf[1])))
+        self._shift_images(parts)
 
     # ---- reductions
     def max2(self, a: float, b: float) -> tuple[float, float]:

@@ -89,8 +89,13 @@ def side_wall_rows(height: float, d: float) -> int:
 def initial_k0(cfg: Config) -> float:
     """k0 of the initial stress: ``material.k0`` for a stress model that holds a static
     shear stress, else 1 (an isotropic start; a stationary deviator holds no static shear)."""
+    return cfg.material.k0 if holds_shear(cfg) else 1.0
+
+
+def holds_shear(cfg: Config) -> bool:
+    """Whether the chosen stress model can hold a static shear stress."""
     from .physics import model_class
-    return cfg.material.k0 if model_class(cfg).holds_shear else 1.0
+    return model_class(cfg).holds_shear
 
 
 def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
@@ -132,15 +137,10 @@ def initial_deviator(cfg: Config, pos: np.ndarray) -> np.ndarray:
     half = 0.5 * (1.0 - initial_k0(cfg)) * q
     out[:, 0] = half
     out[:, 1] = -half
-    if cfg.scene.periodic_x and _holds_shear(cfg):
+    if cfg.scene.periodic_x and holds_shear(cfg):
         # d sigma_xy/dy + rho0 g_x = 0 with sigma_xy = 0 at the top: q g_x / (g cos theta)
         out[:, 2] = q * cfg.gravity[0] / -cfg.gravity[1]
     return out
-
-
-def _holds_shear(cfg: Config) -> bool:
-    from .physics import model_class
-    return model_class(cfg).holds_shear
 
 
 def floor_columns(cfg: Config) -> tuple[int, int]:

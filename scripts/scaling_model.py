@@ -32,9 +32,10 @@ def geometry(n_total, aspect):
     return lx, lx / aspect
 
 
-def step_time(n_total, p, a):
-    """Seconds of one step on p strips (the slowest, interior strip)."""
-    lx, hd = geometry(n_total, a.aspect)
+def step_time(n_total, p, a, aspect=None):
+    """Seconds of one step on p strips (the slowest, interior strip) of a deposit ``aspect``
+    (default ``a.aspect``) times as long as high."""
+    lx, hd = geometry(n_total, aspect or a.aspect)
     n = n_total / p
     seams = 0 if p == 1 else (1 if p == 2 else 2)
     ghosts = seams * W_D * hd / 0.866
@@ -75,13 +76,8 @@ def main():
         n1 = 1e5
         t1 = step_time(n1, 1, a)[0]
         for p in ranks:
-            if grow_x:
-                keep = a.aspect
-                a.aspect = keep * p      # the same H, a p times longer domain
-                t = step_time(n1 * p, p, a)[0]
-                a.aspect = keep
-            else:
-                t = step_time(n1 * p, p, a)[0]
+            # the same H and a p times longer domain, or the same aspect
+            t = step_time(n1 * p, p, a, a.aspect * p if grow_x else None)[0]
             cells.append(f"{t1 / t:.2f}")
         print(f"| {label} | " + " | ".join(cells) + " |")
     print()
