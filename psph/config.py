@@ -10,7 +10,7 @@ import math
 import os
 import tomllib
 
-from . import guards, physics
+from . import geometry, guards, physics
 from typing import Any
 
 
@@ -23,8 +23,6 @@ def _walls(v):
     bad = [w for w in v if w not in ("left", "right", "floor")]
     if bad:
         return f"unknown wall {bad[0]!r} (choose from left, right, floor)"
-    if "floor" not in v:
-        return "a floor is required"
     return None
 
 
@@ -38,6 +36,10 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
         "walls": Key(["left", "floor"], list, "-",
                      "fixed walls of boundary particles: 'left' at x = 0, 'right' at x = L0 "
                      "(a gate that is never removed), 'floor' at y = 0", _walls),
+        "column": Key(True, bool, "-",
+                      "the classic column [0, L0] x [0, H0] of granular particles; false: the "
+                      "granular material is the scene's [[body]] tables alone, and L0, H0 stay "
+                      "the scales of the run (t_b = sqrt(H0/g))"),
         "floor_length": Key(0.0, float, "m",
                             "length of the floor from x = 0 (without a left wall the floor "
                             "reaches as far to the left of the column as to its right); 0 "
@@ -158,10 +160,15 @@ class Config:
         ``{section: {key: value}}`` with every key of :data:`SCHEMA` present.
     """
 
-    def __init__(self, values: dict[str, dict[str, Any]], explicit=frozenset()):
+    def __init__(self, values: dict[str, dict[str, Any]], explicit=frozenset(), boundaries=(),
+                 bodies=()):
         self._values = values
         #: "section.key" names given by a file, data or override (not left at the default)
         self.explicit = frozenset(explicit)
+        #: the named rigid boundaries (``[[boundary]]`` tables, :mod:`psph.geometry`), in order
+        self.boundaries = tuple(boundaries)
+        #: the granular bodies (``[[body]]`` tables, :mod:`psph.geometry`), in order
+        self.bodies = tuple(bodies)
         for sec, keys in values.items():
             setattr(self, sec, _Section(keys))
 
@@ -177,6 +184,12 @@ class Config:
             for k, v in keys.items():
                 lines.append(f"{k} = {_toml_value(v)}")
             lines.append("")
+        for tag, items in (("body", self.bodies), ("boundary", self.boundaries)):
+            for b in items:
+                lines.append(f"[[{tag}]]")
+                for k, v in b.as_dict().items():
+                    lines.append(f"{k} = {_toml_value(v)}")
+                lines.append("")
         return "\n".join(lines)
 
     # Derived quantities used throughout (SI units).
@@ -331,8 +344,19 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
         sec, key, value = _parse_override(text)
         layers.append(("--set", {sec: {key: value}}))
     explicit = set()
+    tables = {"boundary": (), "body": ()}
     for source, layer in layers:
         for sec, keys in layer.items():
+            if sec in tables:
+                # the named boundaries and the bodies (psph.geometry): a later layer's list
+                # replaces an earlier one's
+                if source == "--set":
+                    raise ConfigError(f"--set: {sec} tables are [[{sec}]] tables of the scene "
+                                      f"file, not overrides")
+                if not isinstance(keys, list):
+                    raise ConfigError(f"{source}: {sec} = {keys!r}: expected [[{sec}]] tables")
+                tables[sec] = [(source, k, t) for k, t in enumerate(keys)]
+                continue
             if sec not in SCHEMA:
                 raise ConfigError(f"{source}: unknown section [{sec}] "
                                   f"(known: {', '.join(SCHEMA)})")
@@ -349,7 +373,9 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
         # resolved here, so that the run file records the choice made
         values["sph"]["gradient_correction"] = \
             "none" if values["material"]["model"] == "hypoplastic" else "strain"
-    cfg = Config(values, explicit)
+    bounds = [geometry.parse(src, k, t) for src, k, t in tables["boundary"]]
+    bodies = [geometry.parse_body(src, k, t) for src, k, t in tables["body"]]
+    cfg = Config(values, explicit, bounds, bodies)
     _check_consistency(cfg, path or ("--set" if overrides else "defaults"))
     return cfg
 
@@ -386,6 +412,47 @@ def _check_consistency(cfg: Config, source: str) -> None:
                           f"{need / 1e9:.3g} GB of memory, more than the {have / 1e9:.3g} GB "
                           f"{'of parallel.memory_gb' if cfg.parallel.memory_gb else 'of this machine'}"
                           f" (a coarser sph.d, or parallel.memory_gb for a cluster job)")
+    # the geometry's particles are laid only once the memory check has passed
+    _check_boundaries(cfg, source)
+    if not sc.column and not cfg.bodies:
+        raise ConfigError(f"{source}: scene.column = false: the scene has no granular "
+                          f"material; give it [[body]] tables")
+    if "floor" not in sc.walls and not cfg.boundaries:
+        raise ConfigError(f"{source}: scene.walls = {sc.walls!r}: a floor is required (or "
+                          f"named [[boundary]] tables to hold the sand)")
+    if sc.periodic_x and (cfg.bodies or not sc.column):
+        raise ConfigError(f"{source}: scene.periodic_x: a periodic layer is the column; it "
+                          f"takes no [[body]] tables")
+    from .scene import check_geometry
+    msg = check_geometry(cfg)
+    if msg:
+        raise ConfigError(f"{source}: {msg}")
+
+
+def _check_boundaries(cfg: Config, source: str) -> None:
+    """The named boundaries against the scene: unique names, thick enough for the kernel,
+    clear of the column, none with a periodic x."""
+    d, sc = cfg.sph.d, cfg.scene
+    names = [b.name for b in cfg.boundaries]
+    for b in cfg.boundaries:
+        where = f"{source}: boundary {b.name!r}"
+        if names.count(b.name) > 1:
+            raise ConfigError(f"{where}: two boundaries have this name")
+        if sc.periodic_x:
+            raise ConfigError(f"{where}: a periodic x (scene.periodic_x) takes no named "
+                              f"boundaries")
+        # as for the walls: a grain at the face must find boundary particles across its
+        # support, h - d/2 beyond the face
+        reach = cfg.h - 0.5 * d
+        if geometry.thickness(b, d, sc.wall_layers) < reach - 1e-12 or \
+                b.shape == "rectangle" and geometry.thickness(b, d, sc.wall_layers) < d:
+            raise ConfigError(f"{where}: {geometry.thickness(b, d, sc.wall_layers):.4g} m "
+                              f"thick, too thin for the kernel (its reach past a face, h - d/2 "
+                              f"= {reach:.4g} m, and at least d = {d:.4g} m)")
+        if geometry.overlaps_box(geometry.points(b, d, sc.wall_layers),
+                                 (0.0, 0.0, sc.length, sc.height)):
+            raise ConfigError(f"{where}: overlaps the column [0, {sc.length!r}] x "
+                              f"[0, {sc.height!r}] m")
 
 
 def check_ranks(cfg: Config, size: int) -> str | None:
@@ -413,11 +480,21 @@ def particle_count(cfg: Config) -> float:
     alone (no allocation)."""
     sc, d = cfg.scene, cfg.sph.d
     rows = sc.height / d if sc.lattice == "square" else sc.height / (d * math.sqrt(3.0) / 2.0)
-    granular = (sc.length / d) * max(1.0, rows)
+    granular = (sc.length / d) * max(1.0, rows) if sc.column else 0.0
+    for body in cfg.bodies:
+        granular += abs(geometry.polygon_area(body.polygon)) / (d * d * (
+            1.0 if sc.lattice == "square" else math.sqrt(3.0) / 2.0))
     walls = sum(w in sc.walls for w in ("left", "right"))
     free = 2.0 if "left" not in sc.walls else 1.0
     boundary = sc.wall_layers * (free * max(cfg.floor_length, sc.length) / d + 2 * sc.wall_layers
                                  + walls * 1.2 * sc.height / d)
+    for b in cfg.boundaries:
+        if b.shape == "rectangle":
+            (x0, y0), (x1, y1) = b.points
+            boundary += max(1.0, abs(x1 - x0) / d) * max(1.0, abs(y1 - y0) / d)
+        else:
+            length = sum(math.hypot(q[0] - p[0], q[1] - p[1]) for p, q in zip(b.points, b.points[1:]))
+            boundary += (length / d + 1.0) * geometry.layers_of(b, sc.wall_layers)
     return float(granular + boundary)
 
 

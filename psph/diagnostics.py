@@ -21,6 +21,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from . import geometry
+from .scene import named_id_ranges
+
 #: Registry: name -> (units, description).  Drives the output and docs/output.md.
 FIELDS = {
     "step": ("-", "time-step count"),
@@ -56,6 +59,10 @@ def layout(cfg) -> dict[str, tuple[str, str, int]]:
             out[f"force/{w}"] = ("N/m", f"force per unit width (x, y) that the granular "
                                  f"material exerts on the {w}, from the momentum equation's "
                                  f"pair forces", 2)
+    for b in cfg.boundaries:
+        out[f"force/{b.name}"] = ("N/m", f"force per unit width (x, y) that the granular "
+                                  f"material exerts on the boundary {b.name!r} ({b.shape}), "
+                                  f"from the momentum equation's pair forces", 2)
     return out
 
 
@@ -69,17 +76,19 @@ def wall_of(x, y):
 
 
 @nb.njit(cache=True)
-def wall_pairs(n_owned, kind, x, offsets, nbr, fw, wall, out):
-    """``out`` = ``fw`` on the list entries (i, j) of owned granular i and a boundary j of
-    ``wall``, 0 elsewhere: the momentum pass over it gives each grain's acceleration by that
-    wall's particles alone (plus gravity)."""
+def wall_pairs(n_owned, kind, ids, x, offsets, nbr, fw, wall, lo, hi, out):
+    """``out`` = ``fw`` on the list entries (i, j) of owned granular i and a boundary j with
+    lo <= id < hi, of the shorthand ``wall`` (:func:`wall_of`; -1: any), 0 elsewhere: the
+    momentum pass over it gives each grain's acceleration by that wall's particles alone
+    (plus gravity).  The shorthand walls' ids end where the named boundaries' begin."""
     out[:] = 0.0
     for i in range(n_owned):
         if kind[i] != 0:
             continue
         for k in range(offsets[i], offsets[i + 1]):
             j = nbr[k]
-            if kind[j] != 0 and wall_of(x[j, 0], x[j, 1]) == wall:
+            if kind[j] != 0 and lo <= ids[j] < hi and \
+                    (wall < 0 or wall_of(x[j, 0], x[j, 1]) == wall):
                 out[k] = fw[k]
 
 
@@ -155,15 +164,18 @@ def height_axis(cfg, faces) -> np.ndarray:
     if cfg.scene.periodic_x:
         return np.array([c, 0.0, 0.0])
     ends = [-x * s for x in faces[:2] if np.isfinite(x)]
-    return np.array([c, s, min(ends) if s != 0.0 else 0.0])
+    return np.array([c, s, min(ends) if s != 0.0 and ends else 0.0])
 
 
 def outside_level(cfg) -> float:
     """The level below which a grain has left the domain: y = -(wall_layers d + h) + skin/2,
-    h less half the list's skin below the bottom of the floor's boundary particles.  A grain
-    below it is removed at the next list rebuild in an open domain (``scene.outflow``), before
-    it has moved another skin/2: no grain is ever more than h below the floor's bottom."""
-    return -(cfg.scene.wall_layers * cfg.sph.d + cfg.h) + 0.5 * cfg.sph.skin_over_d * cfg.sph.d
+    h less half the list's skin below the bottom of the floor's boundary particles (or of
+    the lowest named boundary's, where one reaches lower).  A grain below it is removed at
+    the next list rebuild in an open domain (``scene.outflow``), before it has moved another
+    skin/2: no grain is ever more than h below the lowest boundary."""
+    bottom = min(-cfg.scene.wall_layers * cfg.sph.d,
+                 geometry.lowest(cfg.boundaries, cfg.sph.d, cfg.scene.wall_layers))
+    return bottom - cfg.h + 0.5 * cfg.sph.skin_over_d * cfg.sph.d
 
 
 class Diagnostics:
@@ -179,7 +191,11 @@ class Diagnostics:
 
     def __init__(self, sim, my0: float | None = None):
         self.sim = sim
-        self.walls = [(w, WALLS.index(w)) for w in WALLS if w in sim.cfg.scene.walls]
+        named = named_id_ranges(sim.cfg)
+        end = named[0][1] if named else np.iinfo(np.int64).max
+        #: (name, wall number or -1, first id, end id) of each boundary whose force is kept
+        self.walls = [(w, WALLS.index(w), 0, end) for w in WALLS if w in sim.cfg.scene.walls] \
+            + [(name, -1, lo, hi) for name, lo, hi, _ in named]
         self._sums = np.zeros(5 + 2 * len(self.walls))
         self._maxes = np.zeros(4)
         self._fw = np.zeros(0)
@@ -214,7 +230,7 @@ class Diagnostics:
             "rho_max": gmax[3] / sim.cfg.rho0, "in_walls": int(self._gsum[2]),
             "outside": int(self._gsum[3]), "outflow": int(self._gsum[4]),
             **{f"force/{w}": self._gsum[5 + 2 * c: 7 + 2 * c].copy()
-               for c, (w, _) in enumerate(self.walls)},
+               for c, (w, *_) in enumerate(self.walls)},
         }
 
     def _wall_forces(self) -> None:
@@ -228,8 +244,9 @@ class Diagnostics:
             self._fw = np.zeros(len(nl.fw))
         if len(self._acc) < p.n:
             self._acc = np.zeros((p.capacity, 2))
-        for c, (_, wall) in enumerate(self.walls):
-            wall_pairs(p.n_owned, p.kind, p.x, nl.offsets, nl.nbr, nl.fw, wall, self._fw)
+        for c, (_, wall, lo, hi) in enumerate(self.walls):
+            wall_pairs(p.n_owned, p.kind, p.id, p.x, nl.offsets, nl.nbr, nl.fw, wall, lo, hi,
+                       self._fw)
             sim.momentum_pass(self._fw, self._acc)
             reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav_x, sim.momentum.grav,
                      self._sums, 5 + 2 * c)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import os
 
+from . import geometry
 from .config import describe_schema
 from .diagnostics import FIELDS as DIAG_FIELDS
 from .io import SNAPSHOT_FIELDS
@@ -127,9 +128,36 @@ by speed and by pressure at the chosen snapshots (default first, middle, last), 
 """
 
 
+GEOMETRY_HEAD = """
+## Bodies and named boundaries: `[[body]]` and `[[boundary]]` tables
+
+Beyond the classic column and its shorthand walls, a scene file may list granular bodies and
+named rigid boundaries as TOML arrays of tables (docs/scenes.md; docs/model.md, D25). They are
+laid in the order given: the column (`scene.column`), then each body; the shorthand walls,
+then each boundary. They cannot be given with `--set`. Each key of a table:
+
+"""
+
+
+def _table_rows(keys: dict) -> str:
+    rows = ["| key | default | meaning |", "|---|---|---|"]
+    for k, (default, doc) in keys.items():
+        shown = "required" if default is None else f"`{_toml(default)}`"
+        rows.append(f"| `{k}` | {shown} | {doc} |")
+    return "\n".join(rows)
+
+
+def _toml(v) -> str:
+    if isinstance(v, str):
+        return f'"{v}"'
+    return repr(v)
+
+
 def config_page() -> str:
     """Text of docs/config.md."""
-    return CONFIG_HEAD + describe_schema() + "\n"
+    return (CONFIG_HEAD + describe_schema() + "\n" + GEOMETRY_HEAD + "`[[body]]`:\n\n"
+            + _table_rows(geometry.BODY_KEYS) + "\n\n`[[boundary]]`:\n\n"
+            + _table_rows(geometry.BOUNDARY_KEYS) + "\n")
 
 
 def output_page() -> str:

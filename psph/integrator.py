@@ -28,6 +28,7 @@ from .diagnostics import outside_level
 from .fields import NO_FIELD
 from .neighbours import NeighbourList
 from .particles import Particles
+from .scene import named_id_ranges
 from .physics import Physics
 
 PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "integrate",
@@ -175,6 +176,8 @@ class Simulation:
         self.y_out = outside_level(cfg)
         #: the level whose crossing triggers the removal (open domain), else -inf
         self.y_leave = self.y_out if cfg.scene.outflow else -np.inf
+        #: the gates (named boundaries with remove_tb > 0): (t_b, first id, end id)
+        self.gates = [(tb, lo, hi) for _, lo, hi, tb in named_id_ranges(cfg) if tb > 0]
         self.vmax = 0.0
         self.dmax = 0.0
         #: this rank's request to stop (a signal number, or any positive code; 0: none),
@@ -216,6 +219,19 @@ class Simulation:
         self.nlist.build(p.x[: p.n], p.id[: p.n])
         self.n_rebuilds += 1
         self.timers.lap("neighbours")
+
+    def _open_gates(self, tb0: float) -> bool:
+        """Remove the boundary particles of each gate whose t_b falls in (tb0, tb] (the same
+        on every rank: t is global); whether any did open."""
+        opened = False
+        for tbg, lo, hi in self.gates:
+            if tb0 < tbg <= self.tb:
+                p = self.parts
+                no = p.n_owned
+                ids = p.id[:no]
+                p.drop_owned(~((p.kind[:no] != 0) & (ids >= lo) & (ids < hi)))
+                opened = True
+        return opened
 
     def _global_vmax(self) -> float:
         p = self.parts
@@ -282,10 +298,11 @@ class Simulation:
         # one message: the CFL speed, the list's displacement and any rank's stop request
         self.vmax, self.dmax, self.stop = self.dist.max3(vloc, dloc, self.stop_request)
         tm.lap("halo")
+        tb0 = self.tb
         self.t += dt
         self.step_count += 1
         self.dt = self.cfl_dt(self.vmax)
-        if 2.0 * self.dmax > self.skin:
+        if self._open_gates(tb0) or 2.0 * self.dmax > self.skin:
             self._rebuild()
         else:
             self.dist.refresh_halo(p)

@@ -25,6 +25,16 @@ def _mpl():
     return plt
 
 
+def _named_extent(f) -> np.ndarray:
+    """The corner points of the run's named boundaries (psph.geometry), shape (n, 2): the
+    pictures reach them, whereas the shorthand floor may run far beyond the sand."""
+    import tomllib
+    text = f.attrs.get("config", "")
+    tables = tomllib.loads(text).get("boundary", []) if text else []
+    pts = [p for t in tables for p in t["points"]]
+    return np.array(pts, dtype=float).reshape(-1, 2)
+
+
 def plot_snapshot(f, name: str, stem: str, outdir: str) -> list[str]:
     """Speed and pressure pictures of snapshot ``name``; returns the files written."""
     plt = _mpl()
@@ -32,7 +42,7 @@ def plot_snapshot(f, name: str, stem: str, outdir: str) -> list[str]:
     x, v, p, kind = g["x"][:], g["v"][:], g["p"][:], g["kind"][:]
     tb = float(g.attrs["tb"])
     gran = kind == 0
-    span = x[gran]
+    span = np.concatenate([x[gran], _named_extent(f)])
     xlim = (min(x[:, 0].min(), 0.0), max(span[:, 0].max() * 1.05, 0.05))
     ylim = (x[:, 1].min(), max(span[:, 1].max() * 1.15, 0.01))
     files = []

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from . import geometry
 from .kernels import kernel_constants, w_f
 
 if TYPE_CHECKING:
@@ -106,6 +107,8 @@ def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
     """
     sc = cfg.scene
     d = cfg.sph.d
+    if not sc.column:
+        return np.zeros(len(pos))
     inside = (pos[:, 0] > -sc.wall_layers * d - 1e-12) & \
              (pos[:, 0] < sc.length + sc.wall_layers * d + 1e-12)
     # on a slope the column's weight loads the floor with its normal component g cos(theta)
@@ -113,19 +116,20 @@ def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
                     0.0)
 
 
-def initial_density(cfg: Config, pos: np.ndarray) -> np.ndarray:
+def initial_density(cfg: Config, pos: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
     """Initial density giving the column's geostatic pressure through (5).
 
     sigma_yy = -q, sigma_xx = -k0 q (q of :func:`overburden`, k0 of :func:`initial_k0`), so
     the in-plane pressure is P0 = q (1 + k0)/2 and rho = rho0 (1 + P0/B).  Used by the
-    continuity equation; summation density ignores it.
+    continuity equation; summation density ignores it.  ``q`` replaces the overburden of
+    :func:`overburden` where given (a body's, :func:`body_overburden`).
     """
     b = cfg.rho0 * cfg.sph.cs ** 2
-    p0 = 0.5 * (1.0 + initial_k0(cfg)) * overburden(cfg, pos)
+    p0 = 0.5 * (1.0 + initial_k0(cfg)) * (overburden(cfg, pos) if q is None else q)
     return cfg.rho0 * (1.0 + p0 / b)
 
 
-def initial_deviator(cfg: Config, pos: np.ndarray) -> np.ndarray:
+def initial_deviator(cfg: Config, pos: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
     """Initial deviator (xx, yy, xy) of the geostatic stress sigma_xx = k0 sigma_yy.
 
     s_xx = -s_yy = q (1 - k0)/2, s_xy = 0; zero for the isotropic k0 = 1.  A periodic layer
@@ -133,7 +137,7 @@ def initial_deviator(cfg: Config, pos: np.ndarray) -> np.ndarray:
     s_xy = rho0 g sin(theta) (H0 - y), where the model holds a static shear stress.
     """
     out = np.zeros((len(pos), 3))
-    q = overburden(cfg, pos)
+    q = overburden(cfg, pos) if q is None else q
     half = 0.5 * (1.0 - initial_k0(cfg)) * q
     out[:, 0] = half
     out[:, 1] = -half
@@ -161,8 +165,104 @@ def floor_columns(cfg: Config) -> tuple[int, int]:
     return i0, nfx + (nl if "right" in walls else 0)
 
 
+def column_points(cfg: Config) -> np.ndarray:
+    """The granular column's particles on its lattice, shape (n, 2)."""
+    sc, d = cfg.scene, cfg.sph.d
+    nx = max(1, round(sc.length / d))
+    if sc.lattice == "square":
+        ny = max(1, round(sc.height / d))
+    else:
+        ny = max(1, round(sc.height / (d * math.sqrt(3.0) / 2.0)))
+    return lattice_points(nx, ny, d, sc.lattice, sc.periodic_x)
+
+
+def wall_points(cfg: Config) -> np.ndarray:
+    """The shorthand walls' boundary particles (floor, then left, then right), shape (n, 2)."""
+    sc, d = cfg.scene, cfg.sph.d
+    nl = sc.wall_layers
+    walls = set(sc.walls)
+    bnd = [np.zeros((0, 2))]
+    if "floor" in walls:
+        i0, i1 = floor_columns(cfg)
+        fi, fk = np.meshgrid(np.arange(i0, i1), np.arange(nl), indexing="xy")
+        bnd.append(np.column_stack([(fi.ravel() + 0.5) * d, -(fk.ravel() + 0.5) * d]))
+    nwy = side_wall_rows(sc.height, d)
+    wj, wk = np.meshgrid(np.arange(nwy), np.arange(nl), indexing="xy")
+    if "left" in walls:
+        bnd.append(np.column_stack([-(wk.ravel() + 0.5) * d, (wj.ravel() + 0.5) * d]))
+    if "right" in walls:
+        bnd.append(np.column_stack([sc.length + (wk.ravel() + 0.5) * d,
+                                    (wj.ravel() + 0.5) * d]))
+    return np.concatenate(bnd)
+
+
+def named_points(cfg: Config, walls: np.ndarray) -> list[np.ndarray]:
+    """Each named boundary's particles (:func:`psph.geometry.points`), in order, less those
+    closer than d/2 to a shorthand wall's (``walls``) or an earlier boundary's."""
+    d, nl = cfg.sph.d, cfg.scene.wall_layers
+    out = []
+    placed = walls
+    for b in cfg.boundaries:
+        pts = geometry.dedupe(geometry.points(b, d, nl), placed, d)
+        out.append(pts)
+        placed = np.concatenate([placed, pts])
+    return out
+
+
+def body_overburden(cfg: Config, body, pts: np.ndarray) -> np.ndarray:
+    """Geostatic stress normal to the floor in a body, q = rho0 g cos(theta) times the depth
+    below the body's outline straight above (:func:`psph.geometry.depth_below_top`), Pa."""
+    return cfg.rho0 * -cfg.gravity[1] * geometry.depth_below_top(body.polygon, pts)
+
+
+def granular_points(cfg: Config, bnd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The granular particles, the column's (``scene.column``) then each body's in turn, and
+    their overburden q (:func:`overburden`, :func:`body_overburden`).
+
+    A body's points closer than 0.75 d to a boundary particle of ``bnd`` (a body laid on a
+    sloping boundary, off the lattice) or than d/2 to a granular one placed before are
+    dropped."""
+    sc, d = cfg.scene, cfg.sph.d
+    pts, qs = [], []
+    if sc.column:
+        col = column_points(cfg)
+        pts.append(col)
+        qs.append(overburden(cfg, col))
+    lattice = (lambda w, hgt: lattice_points(
+        max(1, round(w / d)) + 1, max(1, round(hgt / (d if sc.lattice == "square"
+                                                     else d * math.sqrt(3.0) / 2.0))) + 1,
+        d, sc.lattice))
+    placed = np.concatenate(pts) if pts else np.zeros((0, 2))
+    for body in cfg.bodies:
+        bp = geometry.body_points(body, lattice)
+        bp = geometry.dedupe(bp, bnd, d, 0.75 * d)
+        bp = geometry.dedupe(bp, placed, d)
+        pts.append(bp)
+        qs.append(body_overburden(cfg, body, bp))
+        placed = np.concatenate([placed, bp])
+    if not pts:
+        return np.zeros((0, 2)), np.zeros(0)
+    return np.concatenate(pts), np.concatenate(qs)
+
+
+def named_id_ranges(cfg: Config) -> list[tuple[str, int, int, float]]:
+    """(name, first id, end id, remove_tb) of each named boundary: ids are the column's,
+    then the shorthand walls', then each named boundary's in turn (:func:`build`)."""
+    walls = wall_points(cfg)
+    named = named_points(cfg, walls)
+    n = len(granular_points(cfg, np.concatenate([walls, *named]))[0]) if cfg.bodies else \
+        len(column_points(cfg))
+    n += len(walls)
+    out = []
+    for b, pts in zip(cfg.boundaries, named):
+        out.append((b.name, n, n + len(pts), b.remove_tb))
+        n += len(pts)
+    return out
+
+
 def build(cfg: Config) -> Scene:
-    """Build the initial particles of a scene.
+    """Build the initial particles of a scene: the column, the shorthand walls, then the
+    named boundaries (:mod:`psph.geometry`), ids in that order.
 
     Parameters
     ----------
@@ -174,27 +274,9 @@ def build(cfg: Config) -> Scene:
     Scene
     """
     sc, d = cfg.scene, cfg.sph.d
-    nl = sc.wall_layers
-    walls = set(sc.walls)
-    nx = max(1, round(sc.length / d))
-    if sc.lattice == "square":
-        ny = max(1, round(sc.height / d))
-    else:
-        ny = max(1, round(sc.height / (d * math.sqrt(3.0) / 2.0)))
-    col = lattice_points(nx, ny, d, sc.lattice, sc.periodic_x)
-
-    i0, i1 = floor_columns(cfg)
-    bnd = []
-    fi, fk = np.meshgrid(np.arange(i0, i1), np.arange(nl), indexing="xy")
-    bnd.append(np.column_stack([(fi.ravel() + 0.5) * d, -(fk.ravel() + 0.5) * d]))
-    nwy = side_wall_rows(sc.height, d)
-    wj, wk = np.meshgrid(np.arange(nwy), np.arange(nl), indexing="xy")
-    if "left" in walls:
-        bnd.append(np.column_stack([-(wk.ravel() + 0.5) * d, (wj.ravel() + 0.5) * d]))
-    if "right" in walls:
-        bnd.append(np.column_stack([sc.length + (wk.ravel() + 0.5) * d,
-                                    (wj.ravel() + 0.5) * d]))
-    bnd = np.concatenate(bnd)
+    walls = wall_points(cfg)
+    bnd = np.concatenate([walls, *named_points(cfg, walls)])
+    col, q_col = granular_points(cfg, bnd)
 
     cf, _ = kernel_constants(cfg.h, cfg.sph.kernel)
     mass = cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, sc.lattice)
@@ -202,8 +284,9 @@ def build(cfg: Config) -> Scene:
     pos = np.concatenate([col, bnd])
     n = pos.shape[0]
     s = np.zeros((n, 3))
-    s[:len(col)] = initial_deviator(cfg, col)
-    values = {"x": pos, "m": np.full(n, mass), "rho": initial_density(cfg, pos), "s": s}
+    s[:len(col)] = initial_deviator(cfg, col, q_col)
+    q = np.concatenate([q_col, overburden(cfg, bnd)])
+    values = {"x": pos, "m": np.full(n, mass), "rho": initial_density(cfg, pos, q), "s": s}
     if sc.velocity_x or sc.velocity_y:
         v = np.zeros((n, 2))
         v[:len(col)] = (sc.velocity_x, sc.velocity_y)
@@ -211,3 +294,39 @@ def build(cfg: Config) -> Scene:
     kind = np.concatenate([np.full(len(col), GRANULAR, np.int8),
                            np.full(len(bnd), BOUNDARY, np.int8)])
     return Scene(ids=np.arange(n, dtype=np.int64), kind=kind, values=values, mass=mass)
+
+
+def check_geometry(cfg: Config) -> str | None:
+    """The one-line error of a scene whose bodies cannot be laid, or None: a body that
+    overlaps another, the column or a boundary; one outside the domain (beyond the
+    boundaries' x-range, or below their lowest particle); one too small to hold a particle
+    at this d."""
+    if not cfg.bodies:
+        return None
+    d = cfg.sph.d
+    sc = cfg.scene
+    walls = wall_points(cfg)
+    bnd = np.concatenate([walls, *named_points(cfg, walls)])
+    if len(bnd) == 0:
+        return None
+    lo_x, hi_x, lo_y = bnd[:, 0].min() - 0.5 * d, bnd[:, 0].max() + 0.5 * d, bnd[:, 1].min()
+    col_box = (0.0, 0.0, sc.length, sc.height)
+    for k, body in enumerate(cfg.bodies):
+        where = f"body {body.name!r}"
+        poly = body.polygon
+        xs, ys = [p[0] for p in poly], [p[1] for p in poly]
+        if min(xs) < lo_x - 1e-9 or max(xs) > hi_x + 1e-9 or min(ys) < lo_y - 1e-9:
+            return (f"{where}: lies outside the domain (x in [{lo_x:.4g}, {hi_x:.4g}] m, "
+                    f"y above {lo_y:.4g} m, the extent of the walls and boundaries)")
+        if geometry.inside(poly, bnd + 0.0).any():
+            return f"{where}: overlaps a wall or boundary (a boundary particle lies inside it)"
+        lattice_pts = geometry.body_points(body, lambda w, hgt: lattice_points(
+            max(1, round(w / d)) + 1, max(1, round(hgt / d)) + 1, d, "square"))
+        if len(lattice_pts) == 0:
+            return f"{where}: too small to hold a particle at sph.d = {d!r}"
+        if sc.column and geometry.overlaps_box(lattice_pts, col_box):
+            return f"{where}: overlaps the column [0, {sc.length!r}] x [0, {sc.height!r}] m"
+        for other in cfg.bodies[:k]:
+            if geometry.inside(other.polygon, lattice_pts).any():
+                return f"{where}: overlaps body {other.name!r}"
+    return None

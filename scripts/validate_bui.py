@@ -10,6 +10,8 @@ compares the last snapshot with ../shared/seed/bui2008_surface.csv and bui2008_f
 - surface: in bins of width 2d, the top of the material is max y + d/2 over granular particles
   with a granular neighbour (isolated grains do not count); the RMS height difference is taken
   at the experiment's points (the simulated height is 0 where there is no material);
+- the same with the envelope rule: the highest grain top (max y + d/2) in 5 mm bins, every
+  granular particle counted, thrown grains included;
 - runout: the end of the measured surface, where it falls below 2 mm, against the same rule on
   the simulated surface (the end of the bins, counted from the wall, in which the material is
   at least 2 mm deep); the front of the connected material (the ``runout`` diagnostic) is
@@ -32,15 +34,18 @@ import numpy as np
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SEED = os.path.join(os.path.dirname(ROOT), "shared", "seed")
 PY = os.path.join(ROOT, ".venv", "bin", "python")
+#: Overrides of run/bui2008.toml (mu(I) as shipped) for each model: Bui's Drucker-Prager and the
+#: paper's hypoplastic law take the rods' phi = 19.8 deg, c = 0 and psi = 0
+ROD = ["material.phi_deg=19.8", "material.cohesion=0.0"]
 MODELS = {
-    "drucker_prager": [],
-    "hypoplastic": ["material.model=\"hypoplastic\""],
-    "hypoplastic_maxwell": ["material.model=\"hypoplastic\"", "material.deviator=\"maxwell\""],
-    # mu_s = the simple-shear friction of the Drucker-Prager match to phi = 19.8 deg,
-    # 3 alpha_phi = 0.333; mu_2 - mu_s and I_0 of Lagree et al. (2011); d_g the rods' mean
-    # diameter (1 and 1.5 mm rods)
-    "mu_i": ["material.model=\"mu_i\"", "material.mu_s=0.333", "material.mu_2=0.613",
-             "material.i0=0.4", "material.grain_d=1.25e-3"],
+    "drucker_prager": ["material.model=\"drucker_prager\"", *ROD, "material.psi_deg=0.0"],
+    "hypoplastic": ["material.model=\"hypoplastic\"", *ROD],
+    "hypoplastic_maxwell": ["material.model=\"hypoplastic\"", "material.deviator=\"maxwell\"",
+                            *ROD],
+    # as shipped: mu_s = the simple-shear friction of the Drucker-Prager match to phi = 19.8
+    # deg, 3 alpha_phi = 0.333; mu_2 - mu_s and I_0 of Lagree et al. (2011); d_g the rods'
+    # mean diameter (1 and 1.5 mm rods)
+    "mu_i": [],
 }
 
 
@@ -111,6 +116,11 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
     xs, top = surface(xg, d, max(xg[:, 0].max(), exp_s[:, 0].max()) + 4 * d)
     sim_at = np.interp(exp_s[:, 0], xs, top, right=0.0)
     rms = float(np.sqrt(np.mean((sim_at - exp_s[:, 1]) ** 2)))
+    # the envelope rule: the highest grain top in 5 mm bins, every grain counted
+    xe, tope = surface(x1[gran], d, max(x1[gran][:, 0].max(), exp_s[:, 0].max()) + 5e-3,
+                       width=5e-3)
+    rms_env = float(np.sqrt(np.mean((np.interp(exp_s[:, 0], xe, tope, right=0.0)
+                                     - exp_s[:, 1]) ** 2)))
     exp_end = float(exp_s[np.flatnonzero(exp_s[:, 1] >= 2e-3)[-1], 0])
     # the same rule on the simulated surface: the end of the run of bins, from the wall, in
     # which the material is at least 2 mm deep (grains thrown ahead do not extend it)
@@ -124,7 +134,7 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
     ang_sim, sl, ic = line_angle(fx[ok], ftop[ok] - d / 2, H0)
     ang_exp, esl, eic = line_angle(exp_f[:, 0], exp_f[:, 1], H0)
     return {
-        "tb": tb, "Ek": ek, "rms_mm": 1e3 * rms, "runout_m": runout, "runout_exp_m": exp_end,
+        "tb": tb, "Ek": ek, "rms_mm": 1e3 * rms, "rms_env_mm": 1e3 * rms_env, "runout_m": runout, "runout_exp_m": exp_end,
         "runout_2mm_m": sim_end,
         "wall_height_m": float(top[0]), "wall_height_exp_m": float(exp_s[0, 1]),
         "failure_angle_deg": float(ang_sim), "failure_angle_exp_deg": float(ang_exp),
@@ -135,7 +145,7 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--d", type=float, default=2e-3)
+    ap.add_argument("--d", type=float, default=1.25e-3)
     ap.add_argument("--ranks", type=int, default=1)
     ap.add_argument("--outdir", default=os.path.join(ROOT, "docs", "figures"))
     ap.add_argument("--reuse", action="store_true", help="analyse existing run files")
@@ -160,14 +170,14 @@ def main():
             print("running", " ".join(cmd), flush=True)
             subprocess.run(cmd, cwd=ROOT, check=True)
         results[model] = evaluate(path, args.d, L0, H0, exp_s, exp_f)
-    rows = ["| model | RMS surface (mm) | runout, front (m) | runout, 2 mm deep (m) | "
-            "height at wall (m) | failure angle (deg) | E_k at end | t_b |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = ["| model | RMS surface (mm) | RMS, 5 mm envelope (mm) | runout, front (m) | "
+            "runout, 2 mm deep (m) | height at wall (m) | failure angle (deg) | E_k at end | t_b |",
+            "|---|---|---|---|---|---|---|---|---|"]
     r0 = next(iter(results.values()))
-    rows.append(f"| experiment | – | – | {r0['runout_exp_m']:.3f} | {r0['wall_height_exp_m']:.4f} | "
+    rows.append(f"| experiment | – | – | – | {r0['runout_exp_m']:.3f} | {r0['wall_height_exp_m']:.4f} | "
                 f"{r0['failure_angle_exp_deg']:.1f} | – | – |")
     for model, r in results.items():
-        rows.append(f"| {model} | {r['rms_mm']:.2f} | {r['runout_m']:.3f} | {r['runout_2mm_m']:.3f} | "
+        rows.append(f"| {model} | {r['rms_mm']:.2f} | {r['rms_env_mm']:.2f} | {r['runout_m']:.3f} | {r['runout_2mm_m']:.3f} | "
                     f"{r['wall_height_m']:.4f} | {r['failure_angle_deg']:.1f} | {r['Ek']:.2g} | "
                     f"{r['tb']:.2f} |")
     table = "\n".join(rows)

@@ -173,3 +173,32 @@ def test_a_periodic_flow_is_decomposition_independent():
     # grains crossed the period's end and were wrapped back to its start
     assert np.any(b["x"][:, 0] < x0[:, 0] - cfg.sph.d)
     assert dist.comm.allreduce(par.n_rebuilds) > dist.size * 2
+
+
+@pytest.mark.mpi(min_size=2)
+def test_the_chute_scene_is_decomposition_independent():
+    # run/chute_obstacle.toml: a body on a sloping polyline, an obstacle, and a gate (opened
+    # here at t_b = 0.1, within the 1 000 steps, instead of the file's 0.5), bitwise
+    import dataclasses
+    import os
+    from mpi4py import MPI
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    cfg = load(os.path.join(root, "run", "chute_obstacle.toml"),
+               ["parallel.rebalance_threshold=1.002"])
+    cfg.boundaries = tuple(dataclasses.replace(b, remove_tb=0.1) if b.remove_tb else b
+                           for b in cfg.boundaries)
+    dist = Distributor(MPI.COMM_WORLD)
+    par = Simulation(cfg, dist, *initial_share(cfg, dist))
+    sc = scene.build(cfg)
+    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.values)
+    for _ in range(STEPS):
+        par.step()
+        ser.step()
+    assert ser.tb > 0.1
+    got = dist.gather_owned(par.parts, ("id",) + FIELDS)
+    ref = serial_dist().gather_owned(ser.parts, ("id",) + FIELDS)
+    assert len(got["id"]) == len(ref["id"]) < len(sc.ids)       # the gate has gone
+    a, b = np.argsort(got["id"]), np.argsort(ref["id"])
+    np.testing.assert_array_equal(got["id"][a], ref["id"][b])
+    for f in FIELDS:
+        assert np.array_equal(got[f][a], ref[f][b]), f"{f} differs"

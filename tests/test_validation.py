@@ -1,7 +1,7 @@
 """Small validation cases in the suite: the recommended model (the schema default, mu(I)) in
 the default scene at d = L0/40 against the experiments and plane-strain simulations of
 collapses (../shared/seed/collapse-scaling.md); and the Bui et al. (2008) rod collapse with the
-Drucker-Prager model of run/bui2008.toml at a coarse resolution (d = 5 mm, to its t_b = 6),
+Drucker-Prager model (run/bui2008.toml with Bui's model chosen) at a coarse resolution (d = 5 mm, to its t_b = 6),
 against a stored expectation (a regression test) and loosely against the experiment.
 
 The expectation (tests/data/bui2008_small.json) was produced by this very case; the tolerances
@@ -22,7 +22,9 @@ import validate_bui  # noqa: E402
 
 EXPECT = os.path.join(ROOT, "tests", "data", "bui2008_small.json")
 SEED = os.path.join(os.path.dirname(ROOT), "shared", "seed")
-ARGS = ["--set", "sph.d=5e-3", "--set", "output.snapshot_every_tb=6.0"]
+# Drucker-Prager, as the expectation was made (run/bui2008.toml ships mu(I))
+ARGS = ["--set", "sph.d=5e-3", "--set", "output.snapshot_every_tb=6.0",
+        *(a for o in validate_bui.MODELS["drucker_prager"] for a in ("--set", o))]
 
 
 @pytest.mark.skipif(not os.path.exists(os.path.join(SEED, "bui2008_surface.csv")),

@@ -34,7 +34,8 @@ def faces_of(cfg) -> Faces:
     """Wall faces of the scene.
 
     The floor's face y = 0 spans the boundary particles under it, from the first
-    (:func:`psph.scene.floor_columns`: x = -layers d under a left wall) to the floor's end; a missing side wall is at -inf / +inf.  The side
+    (:func:`psph.scene.floor_columns`: x = -layers d under a left wall) to the floor's end; a missing side wall is at -inf / +inf, a missing floor is an empty range.  The
+    side
     walls' height is :func:`psph.scene.side_wall_rows`.
     """
     sc, d = cfg.scene, cfg.sph.d
@@ -47,6 +48,9 @@ def faces_of(cfg) -> Faces:
         fl = max(fl, sc.length)
     lo = floor_columns(cfg)[0] * d
     hi = fl + (sc.wall_layers * d if "right" in walls else 0.0)
+    if "floor" not in walls:
+        # no floor (the scene's named boundaries hold the sand): an empty floor range
+        lo, hi = np.inf, -np.inf
     top = side_wall_rows(sc.height, d) * d
     return Faces(lo, hi, 0.0 if "left" in walls else -np.inf,
                  sc.length if "right" in walls else np.inf, top)
