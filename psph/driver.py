@@ -41,7 +41,11 @@ def compile_kernels(cfg: Config, dist: Distributor) -> None:
                                  "height": 8 * cfg.sph.d, "floor_length": 0.0,
                                  # the kernels are the same; a 16 d period could be too
                                  # short for the halo (config.check_ranks)
-                                 "periodic_x": False},
+                                 "periodic_x": False,
+                                 # the column, on a floor, whatever the scene's geometry
+                                 # (its bodies and named boundaries are left out)
+                                 "column": True,
+                                 "walls": sorted(set(cfg.scene.walls) | {"floor"})},
                        "time": {**cfg.as_dict()["time"], "max_steps": 2}})
         solo = dist.solo()
         sim = Simulation(tiny, solo, *initial_share(tiny, solo))

@@ -1,7 +1,7 @@
 """Validation against Bui et al. (2008): final free surface and failure line of the
 aluminium-rod column collapse, for both stress models.
 
-Usage: .venv/bin/python scripts/validate_bui.py [--d 2e-3] [--ranks 2] [--outdir docs/figures]
+Usage: .venv/bin/python scripts/validate_bui.py [--d 1.25e-3] [--ranks 2] [--outdir docs/figures]
                                                 [--reuse]
 
 Runs run/bui2008.toml with each stress model (``mpirun -n RANKS`` when RANKS > 1), then
