@@ -20,6 +20,7 @@ import math
 import re
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from .keys import ConfigError
@@ -212,30 +213,59 @@ def points(b: Boundary, d: float, wall_layers: int) -> np.ndarray:
 def dedupe(pts: np.ndarray, placed: np.ndarray, d: float, radius: float | None = None
            ) -> np.ndarray:
     """``pts`` less those closer than ``radius`` (d/2 unless given) to a point of ``placed``
-    or to an earlier one of ``pts`` (in order).  Cells of the radius hash the points: a close
-    one is in the 3 x 3 cells around."""
+    or to an earlier one of ``pts`` (in order).  A grid of cells of the radius holds the
+    points (:func:`_keep_mask`): a close one is in the 3 x 3 cells around."""
     r = 0.5 * d if radius is None else radius
+    pts = np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 2)
+    placed = np.ascontiguousarray(placed, dtype=np.float64).reshape(-1, 2)
+    if len(pts) == 0:
+        return pts
+    both = np.concatenate([pts, placed])
+    lo = both.min(axis=0) - r
+    dims = np.floor((both.max(axis=0) - lo) / r).astype(np.int64) + 2
+    return pts[_keep_mask(pts, placed, r, lo[0], lo[1], int(dims[0]), int(dims[1]))]
+
+
+@nb.njit(cache=True)
+def _keep_mask(pts, placed, r, x0, y0, nx, ny):
+    """Whether each point of ``pts`` is kept by :func:`dedupe`: cell-linked lists over an
+    nx x ny grid of cells of side r from (x0, y0), hashed into at most 2^22 heads."""
+    nh = min(nx * ny, 1 << 22)
+    head = np.full(nh, -1, np.int64)
+    nxt = np.full(len(placed) + len(pts), -1, np.int64)
+    xs = np.empty((len(placed) + len(pts), 2))
+    n = 0
+    for i in range(len(placed)):
+        cx = int((placed[i, 0] - x0) / r)
+        cy = int((placed[i, 1] - y0) / r)
+        c = (cx * ny + cy) % nh
+        xs[n] = placed[i]
+        nxt[n] = head[c]
+        head[c] = n
+        n += 1
+    keep = np.zeros(len(pts), np.bool_)
     r2 = r * r
-    cells: dict = {}
-
-    def key(p):
-        return int(math.floor(p[0] / r)), int(math.floor(p[1] / r))
-
-    for q in placed:
-        cells.setdefault(key(q), []).append(q)
-    keep = []
-    for i, p in enumerate(pts):
-        cx, cy = key(p)
+    for i in range(len(pts)):
+        px, py = pts[i, 0], pts[i, 1]
+        cx = int((px - x0) / r)
+        cy = int((py - y0) / r)
         close = False
-        for ox in (-1, 0, 1):
-            for oy in (-1, 0, 1):
-                for q in cells.get((cx + ox, cy + oy), ()):
-                    if (q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2 < r2:
+        for ox in range(-1, 2):
+            for oy in range(-1, 2):
+                c = ((cx + ox) * ny + cy + oy) % nh
+                k = head[c]
+                while k >= 0 and not close:
+                    if (xs[k, 0] - px) ** 2 + (xs[k, 1] - py) ** 2 < r2:
                         close = True
+                    k = nxt[k]
         if not close:
-            keep.append(i)
-            cells.setdefault((cx, cy), []).append(p)
-    return pts[keep]
+            keep[i] = True
+            c = (cx * ny + cy) % nh
+            xs[n] = pts[i]
+            nxt[n] = head[c]
+            head[c] = n
+            n += 1
+    return keep
 
 
 def thickness(b: Boundary, d: float, wall_layers: int) -> float:

@@ -33,8 +33,13 @@ SCENES = {
     "paper_column": ("run/paper_column.toml", []),
     "bui2008": ("run/bui2008.toml", []),
     "channel_column": ("run/channel_column.toml", []),
-    # Drucker-Prager with dilatancy and a K0 start: the optional field e_d in play
-    "bui2008_dilatant": ("run/bui2008.toml", ["material.psi_deg=10.0", "material.k0=0.7"]),
+    # Drucker-Prager with dilatancy and a K0 start: the optional field e_d in play (Bui's own
+    # model at d = 2 mm: run/bui2008.toml before it shipped mu(I) at 1.25 mm)
+    "bui2008_dilatant": ("run/bui2008.toml", ["material.model=\"drucker_prager\"",
+                                              "material.phi_deg=19.8", "sph.d=2e-3",
+                                              "material.psi_deg=10.0", "material.k0=0.7"]),
+    # a scene of bodies and named boundaries, with a gate
+    "chute_obstacle": ("run/chute_obstacle.toml", []),
 }
 FIELDS = ("x", "v", "vp", "s", "rho", "rhop", "p", "m", "kind")
 
@@ -92,7 +97,10 @@ def main():
                 continue
             same = np.array_equal(ref[key], v)
             bad += not same
-            if not same:
+            if not same and np.shape(ref[key]) != np.shape(v):
+                print(f"{name}: {k} differs (shape {np.shape(ref[key])} in the reference, "
+                      f"{np.shape(v)} here)")
+            elif not same:
                 print(f"{name}: {k} differs (max |diff| "
                       f"{np.max(np.abs(ref[key] - v)):.3g})")
         for key in ref.files:

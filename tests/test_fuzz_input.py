@@ -93,6 +93,60 @@ def scene_text():
     )
 
 
+def geometry_tables():
+    """Scene files of [[body]] and [[boundary]] tables over the default column: shapes and
+    point lists of every kind (degenerate, open, closed, crossing, overlapping the column or
+    each other, far away, huge, non-finite), unknown and badly typed keys."""
+    coord = st.sampled_from(["0.0", "0.05", "0.1", "0.2", "0.3", "-0.1", "0.25", "0.5",
+                             "0.201", "-0.005", "1e9", "nan", "1e-12"])
+    pair = st.tuples(coord, coord).map(lambda xy: f"[{xy[0]}, {xy[1]}]")
+
+    def closed(ps):
+        return ps + [ps[0]] if ps else ps
+    points = st.one_of(
+        st.lists(pair, min_size=2, max_size=2),
+        st.lists(pair, min_size=3, max_size=5).map(closed),
+        st.lists(pair, min_size=0, max_size=6),
+    ).map(lambda ps: "[" + ", ".join(ps) + "]")
+    from psph.geometry import BODY_KEYS, BOUNDARY_KEYS
+    names = st.sampled_from(sorted(set(BODY_KEYS) | set(BOUNDARY_KEYS)) + ["bogus"])
+
+    def one(tag):
+        shapes = ['"rectangle"', '"polygon"'] if tag == "body" else \
+            ['"segment"', '"polyline"', '"rectangle"']
+        name = st.sampled_from(['"a"', '"b"', '"c"', '"a"', '"floor"', '"x y"', "3"])
+        required = {"shape": st.one_of(st.sampled_from(shapes), st.sampled_from(shapes),
+                                       st.sampled_from(['"circle"', "1"])),
+                    "points": st.one_of(points, points, points, toml_value())}
+        optional = {}
+        if tag == "boundary":
+            required["name"] = name
+        else:
+            optional["name"] = name
+        return st.fixed_dictionaries(
+            required,
+            optional={**optional,
+                      "remove_tb": st.sampled_from(["0.0", "0.05", "-1.0", "nan", "true"]),
+                      "layers": st.sampled_from(["0", "1", "2", "9", "-1", "2.5"]),
+                      "side": st.sampled_from(['"left"', '"right"', '"up"'])}).map(
+            lambda keys: (tag, keys))
+    extra = st.one_of(st.just({}), st.just({}), st.just({}),
+                      st.dictionaries(names, toml_value(), max_size=1))
+    table = st.tuples(st.one_of(one("body"), one("boundary")), extra)
+    column = st.sampled_from([[], ["[scene]", "column = false"],
+                              ["[scene]", 'walls = ["left"]']])
+
+    def render(doc):
+        head, tables = doc
+        out = head + ["[sph]", "d = 2.5e-3"]
+        for (tag, keys), more in tables:
+            out.append(f"[[{tag}]]")
+            out.extend(f"{k} = {v}" for k, v in {**keys, **more}.items())
+        return "\n".join(out).encode("utf-8", "surrogatepass")
+
+    return st.tuples(column, st.lists(table, min_size=1, max_size=3)).map(render)
+
+
 def normalise(line: str) -> str:
     """The error line without its values, file names and unknown names, to count kinds of
     error."""
@@ -147,6 +201,17 @@ def test_fuzzed_scene_files_stop_with_one_line(body, sets, tmp_path, capsys):
     scene.write_bytes(body)
     argv = [str(scene), *[f"--set={s}" for s in sets], "--output", str(precious)]
     expect_one_line(argv, capsys, precious)
+
+
+@FUZZ
+@given(body=geometry_tables())
+def test_fuzzed_geometry_tables_stop_with_one_line(body, tmp_path, capsys):
+    precious = tmp_path / "old.h5"
+    if not precious.exists():
+        precious.write_bytes(b"an earlier run")
+    scene = tmp_path / "scene.toml"
+    scene.write_bytes(body)
+    expect_one_line([str(scene), "--output", str(precious)], capsys, precious)
 
 
 @pytest.mark.mpi(min_size=2)

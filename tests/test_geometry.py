@@ -317,3 +317,23 @@ def test_a_column_at_rest_between_a_wall_and_a_named_boundary_balances():
     assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
     assert np.all(left[:, 0] < 0) and np.all(side[:, 0] > 0.05 * weight)   # pushed outwards
     np.testing.assert_allclose(left[:, 0], -side[:, 0], rtol=0.01)
+
+
+def test_a_restart_across_a_gate_is_bitwise(tmp_path):
+    # the chute, coarse: snapshots every 0.25 t_b, its gate opens at 0.5; a restart from the
+    # snapshot at t_b = 0.25 (gate closed) opens it at the same step, and one from t_b = 0.75
+    # (gate gone) does not open it again
+    import shutil
+    from test_io import assert_same_run
+    run = tmp_path / "chute.h5"
+    sets = ["--set", "sph.d=3e-3", "--set", "time.tb_end=1.0", "--set",
+            "output.snapshot_every_tb=0.25"]
+    r = psph(os.path.join(ROOT, "run", "chute_obstacle.toml"), "--quiet", "--output", str(run),
+             *sets)
+    assert r.returncode == 0, r.stderr
+    for k in ("1", "3"):
+        copy = tmp_path / f"restarted{k}.h5"
+        shutil.copy(run, copy)
+        r = psph("--quiet", "--restart", str(copy), "--snapshot", k)
+        assert r.returncode == 0, r.stderr
+        assert_same_run(run, copy)
