@@ -244,12 +244,15 @@ class Diagnostics:
             self._fw = np.zeros(len(nl.fw))
         if len(self._acc) < p.n:
             self._acc = np.zeros((p.capacity, 2))
+        # the boundary particles' velocity of the step's momentum pass (D26)
+        sim.physics.wall_velocity.set(sim)
         for c, (_, wall, lo, hi) in enumerate(self.walls):
             wall_pairs(p.n_owned, p.kind, p.id, p.x, nl.offsets, nl.nbr, nl.fw, wall, lo, hi,
                        self._fw)
             sim.momentum_pass(self._fw, self._acc)
             reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav_x, sim.momentum.grav,
                      self._sums, 5 + 2 * c)
+        sim.physics.wall_velocity.restore(sim)
 
     def record(self) -> dict:
         """Bring the derived fields up to date with the state, measure, append a record."""

@@ -256,7 +256,8 @@ class Simulation:
         p, nl, ph = self.parts, self.nlist, self.physics
         cont = ph.density.continuity
         ops.pair_pass(p.n, p.x, p.v, p.m, p.kind, nl.offsets, nl.nbr, ph.kernel.prm, cont,
-                      ph.wall_stress.needs_boundary_w, nl.w, nl.fw, p.rho,
+                      ph.wall_stress.needs_boundary_w or ph.wall_velocity.needs_boundary_w,
+                      nl.w, nl.fw, p.rho,
                       p.drho if cont else NO_FIELD, p.nnb)
 
     def compute_forces(self) -> None:
@@ -267,10 +268,13 @@ class Simulation:
         if self.corr_strain:
             ops.correction(p.n, p.x, p.m, p.rho, nl.offsets, nl.nbr, nl.fw, True, p.minv)
             tm.lap("correction")
+        # a no-slip wall's velocity in the strain rate and the viscosity (D26), then at rest
+        ph.wall_velocity.set(self)
         ph.model.stress(self)
         ph.wall_stress.apply(self)
         tm.lap("stress")
         self.momentum_pass(nl.fw, p.acc)
+        ph.wall_velocity.restore(self)
         for force in ph.body_forces:
             force.apply(self)
         tm.lap("acceleration")

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ..keys import Key
 from . import density, drucker_prager, hypoplastic, kernel, maxwell, mu_i, side_walls, wall_faces
-from . import wall_damping, wall_stress
+from . import wall_damping, wall_stress, wall_velocity
 from .component import Component, StressModel
 
 #: material.model -> the stress-model components of that name; the first whose ``accepts``
@@ -25,6 +25,8 @@ DENSITIES = {"continuity": density.Continuity, "summation": density.Summation}
 
 #: scene.wall_stress -> stress of the boundary particles.
 WALL_STRESSES = {"mirror": wall_stress.Mirror, "pressure": wall_stress.PressureOnly}
+#: scene.wall_velocity -> the boundary particles' velocity in the shear terms.
+WALL_VELOCITIES = {"rest": wall_velocity.Rest, "no_slip": wall_velocity.NoSlip}
 
 #: Body forces, each built when its ``accepts`` holds, applied after the momentum equation.
 BODY_FORCES: tuple[type[Component], ...] = (side_walls.SideWalls, wall_damping.WallDamping)
@@ -37,6 +39,7 @@ def all_components() -> list[type[Component]]:
     """Every registered component class."""
     out = [c for group in STRESS_MODELS.values() for c in group]
     out += list(DENSITIES.values()) + list(WALL_STRESSES.values())
+    out += list(WALL_VELOCITIES.values())
     return out + list(BODY_FORCES) + list(ALWAYS)
 
 
@@ -60,6 +63,7 @@ def selection(cfg) -> dict:
     body_forces (a list), faces."""
     return {"kernel": kernel.CombinedKernel, "density": DENSITIES[cfg.sph.density],
             "model": model_class(cfg), "wall_stress": WALL_STRESSES[cfg.scene.wall_stress],
+            "wall_velocity": WALL_VELOCITIES[cfg.scene.wall_velocity],
             "body_forces": [c for c in BODY_FORCES if c.accepts(cfg)],
             "faces": wall_faces.WallFaces}
 
@@ -68,7 +72,7 @@ def chosen(cfg) -> list[type[Component]]:
     """The component classes that configuration ``cfg`` chooses, in step order."""
     sel = selection(cfg)
     return [sel["kernel"], sel["density"], sel["model"], sel["wall_stress"],
-            *sel["body_forces"], sel["faces"]]
+            sel["wall_velocity"], *sel["body_forces"], sel["faces"]]
 
 
 class Physics:
@@ -89,14 +93,15 @@ class Physics:
         self.density = sel["density"](cfg)
         self.model = sel["model"](cfg)
         self.wall_stress = sel["wall_stress"](cfg)
+        self.wall_velocity = sel["wall_velocity"](cfg)
         self.body_forces = [c(cfg) for c in sel["body_forces"]]
         self.faces = sel["faces"](cfg)
 
     @property
     def components(self) -> list[Component]:
         """Every component of the run, in step order."""
-        return [self.kernel, self.density, self.model, self.wall_stress, *self.body_forces,
-                self.faces]
+        return [self.kernel, self.density, self.model, self.wall_stress, self.wall_velocity,
+                *self.body_forces, self.faces]
 
     def fields(self) -> tuple[str, ...]:
         """Per-particle fields the components need beyond the core ones."""

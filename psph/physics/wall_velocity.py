@@ -1,0 +1,93 @@
+"""The velocity boundary particles carry in the shear terms (beyond the paper, D26): at rest,
+as the paper's walls, or a no-slip wall (Adami, Hu & Adams 2012): in the strain rate of the
+stress models and in the artificial viscosity, a boundary particle moves at -v~, v~ the
+Shepard mean of its granular neighbours' velocities, so that the velocity interpolated at the
+wall's face is zero and the floor grips a shear flow.  The continuity equation and the
+particles' positions keep the walls at rest."""
+from __future__ import annotations
+
+import numba as nb
+
+from ..keys import Key
+from .component import Component
+
+KEYS = {
+    "scene.wall_velocity": Key("rest", str, "-",
+                               "velocity of the boundary particles in the strain rate and the "
+                               "artificial viscosity: 'rest' (zero, as in the paper) or "
+                               "'no_slip' (minus the Shepard mean of the granular neighbours' "
+                               "velocities, Adami et al. 2012: the wall grips a shear flow; D26)",
+                               None, ("rest", "no_slip")),
+}
+
+
+@nb.njit(cache=True)
+def extrapolate(n, kind, v, offsets, nbr, w):
+    """v_i = -sum_j W_ij v_j / sum_j W_ij over the granular neighbours j of every boundary
+    particle i held (a no-slip wall at rest: 2 v_wall - v~ with v_wall = 0); 0 with none
+    inside h.  Only boundary rows are written and only granular velocities read."""
+    for i in range(n):
+        if kind[i] == 0:
+            continue
+        wsum = 0.0
+        ax = 0.0
+        ay = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            if kind[j] == 0 and w[k] != 0.0:
+                wsum += w[k]
+                ax += w[k] * v[j, 0]
+                ay += w[k] * v[j, 1]
+        if wsum > 0.0:
+            v[i, 0] = -ax / wsum
+            v[i, 1] = -ay / wsum
+        else:
+            v[i, 0] = 0.0
+            v[i, 1] = 0.0
+
+
+@nb.njit(cache=True)
+def at_rest(n, kind, v):
+    """v_i = 0 for every boundary particle held."""
+    for i in range(n):
+        if kind[i] != 0:
+            v[i, 0] = 0.0
+            v[i, 1] = 0.0
+
+
+class Rest(Component):
+    """``scene.wall_velocity = "rest"``: boundary particles at rest in every term."""
+
+    name = "walls at rest"
+    KEYS = KEYS
+    uses = tuple(KEYS)
+    needs_boundary_w = False
+
+    @classmethod
+    def accepts(cls, cfg) -> bool:
+        return cfg.scene.wall_velocity == "rest"
+
+    def set(self, sim) -> None:
+        """Before the stress: the boundary particles' shear-term velocity (nothing here)."""
+
+    def restore(self, sim) -> None:
+        """After the momentum equation: the boundary particles at rest again (nothing here)."""
+
+
+class NoSlip(Rest):
+    """``scene.wall_velocity = "no_slip"`` (D26); the pair pass fills W_ij on boundary rows."""
+
+    name = "no-slip walls"
+    needs_boundary_w = True
+
+    @classmethod
+    def accepts(cls, cfg) -> bool:
+        return cfg.scene.wall_velocity == "no_slip"
+
+    def set(self, sim) -> None:
+        p, nl = sim.parts, sim.nlist
+        extrapolate(p.n, p.kind, p.v, nl.offsets, nl.nbr, nl.w)
+
+    def restore(self, sim) -> None:
+        p = sim.parts
+        at_rest(p.n, p.kind, p.v)
