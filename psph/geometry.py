@@ -61,6 +61,31 @@ class Boundary:
                 "layers": self.layers, "remove_tb": self.remove_tb}
 
 
+def _check_table(where: str, tag: str, table, keys: dict) -> None:
+    """A ``[[tag]]`` table: a table, its keys known, the required ones there."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} = {table!r}: expected a [[{tag}]] table")
+    for key in table:
+        if key not in keys:
+            raise ConfigError(f"{where}: unknown key {key!r} (known: {', '.join(keys)})")
+    for key, (default, _) in keys.items():
+        if default is None and key not in table:
+            raise ConfigError(f"{where}: the key {key!r} is required")
+
+
+def _points(where: str, raw) -> tuple:
+    """The ``points`` of a table as a tuple of finite (x, y) floats."""
+    if not isinstance(raw, list) or not all(
+            isinstance(p, list) and len(p) == 2
+            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
+            for p in raw):
+        raise ConfigError(f"{where}: points = {raw!r}: expected a list of [x, y] pairs")
+    pts = tuple((float(p[0]), float(p[1])) for p in raw)
+    if not all(math.isfinite(c) for p in pts for c in p):
+        raise ConfigError(f"{where}: points = {raw!r}: must be finite")
+    return pts
+
+
 def parse(source: str, k: int, table) -> Boundary:
     """Check one ``[[boundary]]`` table (the ``k``-th) and return it as a :class:`Boundary`.
 
@@ -70,14 +95,7 @@ def parse(source: str, k: int, table) -> Boundary:
         One line naming the table, the key and the value.
     """
     where = f"{source}: boundary[{k}]"
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} = {table!r}: expected a [[boundary]] table")
-    for key in table:
-        if key not in BOUNDARY_KEYS:
-            raise ConfigError(f"{where}: unknown key {key!r} (known: {', '.join(BOUNDARY_KEYS)})")
-    for key, (default, _) in BOUNDARY_KEYS.items():
-        if default is None and key not in table:
-            raise ConfigError(f"{where}: the key {key!r} is required")
+    _check_table(where, "boundary", table, BOUNDARY_KEYS)
     name = table["name"]
     if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_\-]+", name):
         raise ConfigError(f"{where}.name = {name!r}: use letters, digits, _ and - only")
@@ -87,15 +105,7 @@ def parse(source: str, k: int, table) -> Boundary:
     shape = table["shape"]
     if shape not in SHAPES:
         raise ConfigError(f"{where}: shape = {shape!r}: choose one of {', '.join(SHAPES)}")
-    pts = table["points"]
-    if not isinstance(pts, list) or not all(
-            isinstance(p, list) and len(p) == 2
-            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
-            for p in pts):
-        raise ConfigError(f"{where}: points = {pts!r}: expected a list of [x, y] pairs")
-    pts = tuple((float(p[0]), float(p[1])) for p in pts)
-    if not all(math.isfinite(c) for p in pts for c in p):
-        raise ConfigError(f"{where}: points = {table['points']!r}: must be finite")
+    pts = _points(where, table["points"])
     need = {"segment": "exactly 2", "rectangle": "exactly 2 (opposite corners)"}
     if shape in need and len(pts) != 2 or shape == "polyline" and len(pts) < 2:
         raise ConfigError(f"{where}: points = {table['points']!r}: a {shape} takes "
@@ -338,14 +348,7 @@ def parse_body(source: str, k: int, table) -> Body:
         One line naming the table, the key and the value.
     """
     where = f"{source}: body[{k}]"
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} = {table!r}: expected a [[body]] table")
-    for key in table:
-        if key not in BODY_KEYS:
-            raise ConfigError(f"{where}: unknown key {key!r} (known: {', '.join(BODY_KEYS)})")
-    for key, (default, _) in BODY_KEYS.items():
-        if default is None and key not in table:
-            raise ConfigError(f"{where}: the key {key!r} is required")
+    _check_table(where, "body", table, BODY_KEYS)
     name = table.get("name", "") or f"body[{k}]"
     if not isinstance(name, str):
         raise ConfigError(f"{where}.name = {name!r}: expected a string")
@@ -353,15 +356,7 @@ def parse_body(source: str, k: int, table) -> Body:
     shape = table["shape"]
     if shape not in BODY_SHAPES:
         raise ConfigError(f"{where}: shape = {shape!r}: choose rectangle or polygon")
-    pts = table["points"]
-    if not isinstance(pts, list) or not all(
-            isinstance(p, list) and len(p) == 2
-            and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)
-            for p in pts):
-        raise ConfigError(f"{where}: points = {pts!r}: expected a list of [x, y] pairs")
-    pts = tuple((float(p[0]), float(p[1])) for p in pts)
-    if not all(math.isfinite(c) for p in pts for c in p):
-        raise ConfigError(f"{where}: points = {table['points']!r}: must be finite")
+    pts = _points(where, table["points"])
     if shape == "rectangle":
         if len(pts) != 2:
             raise ConfigError(f"{where}: points = {table['points']!r}: a rectangle takes "

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import tempfile
 import tomllib
@@ -29,7 +28,9 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
+import runs  # noqa: E402
 from psph.config import load  # noqa: E402
 from psph.io import complete_snapshots, read_diagnostics  # noqa: E402
 
@@ -82,12 +83,8 @@ def main() -> int:
     args = ap.parse_args()
     path = args.run
     if path is None:
-        path = os.path.join(tempfile.mkdtemp(), "barrier_impact.h5")
-        cmd = [sys.executable, "-m", "psph", os.path.join(ROOT, "run", "barrier_impact.toml"),
-               "--quiet", "--output", path]
-        if args.ranks > 1:
-            cmd = ["mpirun", "-n", str(args.ranks), *cmd]
-        subprocess.run(cmd, check=True, cwd=ROOT)
+        path = runs.run_psph(os.path.join(tempfile.mkdtemp(), "barrier_impact.h5"), [],
+                             scene=os.path.join(ROOT, "run", "barrier_impact.toml"), ranks=args.ranks)
     r = analyse(path, args.barrier, args.window)
     print(f"peak force on {args.barrier!r}: {r['peak_N_per_m']:.2f} N/m at t_b {r['peak_tb']:.2f} "
           f"(averaged over 0.1 t_b: {r['peak_smooth_N_per_m']:.2f} N/m at t_b "

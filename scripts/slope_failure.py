@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
 import sys
 import tempfile
 import tomllib
@@ -26,8 +25,10 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
 from psph import geometry  # noqa: E402
+import runs  # noqa: E402
 from psph.config import load  # noqa: E402
 from psph.io import complete_snapshots  # noqa: E402
 
@@ -89,12 +90,8 @@ def main() -> int:
     args = ap.parse_args()
     path = args.run
     if path is None:
-        path = os.path.join(tempfile.mkdtemp(), "slope_failure.h5")
-        cmd = [sys.executable, "-m", "psph", os.path.join(ROOT, "run", "slope_failure.toml"),
-               "--quiet", "--output", path]
-        if args.ranks > 1:
-            cmd = ["mpirun", "-n", str(args.ranks), *cmd]
-        subprocess.run(cmd, check=True, cwd=ROOT)
+        path = runs.run_psph(os.path.join(tempfile.mkdtemp(), "slope_failure.h5"), [],
+                             scene=os.path.join(ROOT, "run", "slope_failure.toml"), ranks=args.ranks)
     print("| body | grains | face angle at start (deg) | at the end (deg) | largest displacement (d) "
           "| crest displacement (d) | fastest grain at the end (m/s) | t_b |")
     print("|---|---|---|---|---|---|---|---|")
