@@ -215,6 +215,15 @@ def body_overburden(cfg: Config, body, pts: np.ndarray) -> np.ndarray:
     return cfg.rho0 * -cfg.gravity[1] * geometry.depth_below_top(body.polygon, pts)
 
 
+def body_lattice(cfg: Config):
+    """The scene's lattice as :func:`psph.geometry.body_points` takes it: (width, height) ->
+    the points of a lattice of spacing d covering [0, width] x [0, height]."""
+    sc, d = cfg.scene, cfg.sph.d
+    dy = d if sc.lattice == "square" else d * math.sqrt(3.0) / 2.0
+    return lambda w, hgt: lattice_points(max(1, round(w / d)) + 1, max(1, round(hgt / dy)) + 1,
+                                         d, sc.lattice)
+
+
 def granular_points(cfg: Config, bnd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The granular particles, the column's (``scene.column``) then each body's in turn, and
     their overburden q (:func:`overburden`, :func:`body_overburden`).
@@ -228,10 +237,7 @@ def granular_points(cfg: Config, bnd: np.ndarray) -> tuple[np.ndarray, np.ndarra
         col = column_points(cfg)
         pts.append(col)
         qs.append(overburden(cfg, col))
-    lattice = (lambda w, hgt: lattice_points(
-        max(1, round(w / d)) + 1, max(1, round(hgt / (d if sc.lattice == "square"
-                                                     else d * math.sqrt(3.0) / 2.0))) + 1,
-        d, sc.lattice))
+    lattice = body_lattice(cfg)
     placed = np.concatenate(pts) if pts else np.zeros((0, 2))
     for body in cfg.bodies:
         bp = geometry.body_points(body, lattice)
@@ -318,10 +324,9 @@ def check_geometry(cfg: Config) -> str | None:
         if min(xs) < lo_x - 1e-9 or max(xs) > hi_x + 1e-9 or min(ys) < lo_y - 1e-9:
             return (f"{where}: lies outside the domain (x in [{lo_x:.4g}, {hi_x:.4g}] m, "
                     f"y above {lo_y:.4g} m, the extent of the walls and boundaries)")
-        if geometry.inside(poly, bnd + 0.0).any():
+        if geometry.inside(poly, bnd).any():
             return f"{where}: overlaps a wall or boundary (a boundary particle lies inside it)"
-        lattice_pts = geometry.body_points(body, lambda w, hgt: lattice_points(
-            max(1, round(w / d)) + 1, max(1, round(hgt / d)) + 1, d, "square"))
+        lattice_pts = geometry.body_points(body, body_lattice(cfg))
         if len(lattice_pts) == 0:
             return f"{where}: too small to hold a particle at sph.d = {d!r}"
         if sc.column and geometry.overlaps_box(lattice_pts, col_box):
