@@ -120,7 +120,8 @@ def beyond_faces(x, y, faces, tol):
 
 
 @nb.njit(cache=True)
-def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, up, sums, maxes):
+def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, quads, tol, y_out, up, sums,
+                     maxes):
     """Fill ``sums`` = (sum m z, sum m |v|^2, grains beyond a face by more than ``tol``,
     grains below ``y_out``) and ``maxes`` = (front x, top y, max speed, max rho).
 
@@ -137,7 +138,8 @@ def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, tol, y_out, up, su
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
         sums[0] += m[i] * (x[i, 1] * up[0] - x[i, 0] * up[1] - up[2])
         sums[1] += m[i] * sp2
-        if beyond_faces(x[i, 0], x[i, 1], faces, tol):
+        if beyond_faces(x[i, 0], x[i, 1], faces, tol) or geometry.in_quads(x[i, 0], x[i, 1],
+                                                                            quads):
             sums[2] += 1.0
         if x[i, 1] < y_out:
             sums[3] += 1.0
@@ -201,6 +203,8 @@ class Diagnostics:
         self._fw = np.zeros(0)
         self._acc = np.zeros((0, 2))
         self._faces = sim.physics.faces.true_array
+        self._quads = geometry.solid_quads(sim.cfg.boundaries, sim.cfg.sph.d,
+                                           sim.cfg.scene.wall_layers)
         self._up = height_axis(sim.cfg, self._faces)
         self.records = {k: [] for k in layout(sim.cfg)}
         self.n_flushed = 0
@@ -209,11 +213,18 @@ class Diagnostics:
             self.measure()
             self.my0 = float(self._gsum[0])
 
+    def solids(self) -> np.ndarray:
+        """The named boundaries' solids (:func:`psph.geometry.solid_quads`) standing now:
+        a gate's no longer once it has opened."""
+        quads, tbs = self._quads
+        return quads[(tbs == 0.0) | (tbs > self.sim.tb)]
+
     def measure(self) -> dict:
         """Reduce the current state; return one record (a dict over FIELDS)."""
         sim = self.sim
         p = sim.parts
         local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.rho, p.nnb, self._faces,
+                         self.solids(),
                          0.5 * sim.cfg.sph.d, sim.y_out, self._up, self._sums, self._maxes)
         self._sums[4] = sim.n_outflow
         self._wall_forces()

@@ -421,3 +421,55 @@ def body_points(b: Body, lattice_pts) -> np.ndarray:
     x0, y0 = min(xs), min(ys)
     pts = lattice_pts(max(xs) - x0, max(ys) - y0) + (x0, y0)
     return pts[inside(poly, pts)]
+
+
+def solid_quads(bs, d: float, wall_layers: int) -> tuple[np.ndarray, np.ndarray]:
+    """The solid of each named boundary, less a skin of d/2 at its faces, as convex
+    quadrilaterals (counter-clockwise), shape (n, 4, 2), and the remove_tb of the boundary
+    each belongs to, shape (n,).  A grain whose centre lies inside one is more than d/2
+    inside a wall (the guard "grain inside a wall").  A rectangle thinner than d has none;
+    a segment's, or each segment of a polyline's, is the band of its layers from d/2 to
+    layers d deep.  The arcs at a polyline's bends are not covered."""
+    quads, tbs = [], []
+    for b in bs:
+        if b.shape == "rectangle":
+            (x0, y0), (x1, y1) = b.points
+            x0, x1 = sorted((x0, x1))
+            y0, y1 = sorted((y0, y1))
+            if x1 - x0 > d and y1 - y0 > d:
+                e = 0.5 * d
+                quads.append([(x0 + e, y0 + e), (x1 - e, y0 + e), (x1 - e, y1 - e),
+                              (x0 + e, y1 - e)])
+                tbs.append(b.remove_tb)
+            continue
+        depth = layers_of(b, wall_layers) * d
+        if depth <= 0.5 * d:
+            continue
+        sgn = 1.0 if b.side == "right" else -1.0
+        for a, c in zip(b.points, b.points[1:]):
+            a, c = np.asarray(a), np.asarray(c)
+            t = (c - a) / float(np.hypot(*(c - a)))
+            n = sgn * np.array([t[1], -t[0]])
+            q = [a + 0.5 * d * n, c + 0.5 * d * n, c + depth * n, a + depth * n]
+            if _cross(q[0], q[1], q[2]) < 0:
+                q = q[::-1]
+            quads.append([tuple(p) for p in q])
+            tbs.append(b.remove_tb)
+    return np.array(quads, dtype=np.float64).reshape(-1, 4, 2), np.array(tbs, dtype=np.float64)
+
+
+@nb.njit(cache=True)
+def in_quads(x, y, quads) -> bool:
+    """Whether (x, y) lies strictly inside one of the convex, counter-clockwise ``quads``
+    (:func:`solid_quads`)."""
+    for q in range(quads.shape[0]):
+        inside = True
+        for k in range(4):
+            ax, ay = quads[q, k, 0], quads[q, k, 1]
+            bx, by = quads[q, (k + 1) % 4, 0], quads[q, (k + 1) % 4, 1]
+            if (bx - ax) * (y - ay) - (by - ay) * (x - ax) <= 0.0:
+                inside = False
+                break
+        if inside:
+            return True
+    return False

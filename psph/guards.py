@@ -14,6 +14,7 @@ import numba as nb
 import numpy as np
 
 from .diagnostics import beyond_faces
+from .geometry import in_quads, solid_quads
 from .keys import Key
 
 
@@ -100,7 +101,8 @@ def check(rec: dict, cfg, dt_rest: float, n_granular: int,
         return "non-finite state", "NaN or Inf in the positions, velocities or densities"
     if rec["in_walls"] > g.in_walls * n_granular:
         return ("grain inside a wall", f"{rec['in_walls']} grain(s) more than d/2 beyond a "
-                f"wall face > guards.in_walls = {g.in_walls:g} of {n_granular}")
+                f"wall face or inside a named boundary > guards.in_walls = {g.in_walls:g} of "
+                f"{n_granular}")
     if rec["outside"] > g.outside * n_granular and not cfg.scene.outflow:
         return ("material left the domain", f"{rec['outside']} grain(s) fell off the floor "
                 f"> guards.outside = {g.outside:g} of {n_granular} (lengthen scene.floor_length, "
@@ -124,7 +126,7 @@ def check(rec: dict, cfg, dt_rest: float, n_granular: int,
 
 
 @nb.njit(cache=True)
-def worst_local(n_owned, kind, ids, x, v, rho, faces, tol, y_out, suspect):
+def worst_local(n_owned, kind, ids, x, v, rho, faces, quads, tol, y_out, suspect):
     """(score, id, x, y) of this rank's particle that guard ``suspect`` (a :class:`Suspect`)
     names; score -inf where this rank has none."""
     best = -np.inf
@@ -135,7 +137,9 @@ def worst_local(n_owned, kind, ids, x, v, rho, faces, tol, y_out, suspect):
         if kind[i] != 0:
             continue
         if suspect == Suspect.IN_WALLS:
-            score = 1.0 if beyond_faces(x[i, 0], x[i, 1], faces, tol) else -np.inf
+            inside = beyond_faces(x[i, 0], x[i, 1], faces, tol) or in_quads(x[i, 0], x[i, 1],
+                                                                            quads)
+            score = 1.0 if inside else -np.inf
         elif suspect == Suspect.OUTSIDE:
             score = 1.0 if x[i, 1] < y_out else -np.inf
         elif suspect == Suspect.DENSEST:
@@ -156,9 +160,10 @@ def worst_local(n_owned, kind, ids, x, v, rho, faces, tol, y_out, suspect):
 def offender(sim, guard: str) -> tuple[int, float, float]:
     """Id and position of the particle that ``guard`` names, over all ranks (collective)."""
     p = sim.parts
+    quads, tbs = solid_quads(sim.cfg.boundaries, sim.cfg.sph.d, sim.cfg.scene.wall_layers)
     mine = worst_local(p.n_owned, p.kind, p.id, p.x, p.v, p.rho,
-                       sim.physics.faces.true_array, 0.5 * sim.cfg.sph.d, sim.y_out,
-                       GUARDS[guard])
+                       sim.physics.faces.true_array, quads[(tbs == 0.0) | (tbs > sim.tb)],
+                       0.5 * sim.cfg.sph.d, sim.y_out, GUARDS[guard])
     rows = sim.dist.allgather(mine)
     score, pid, x, y = max(rows, key=lambda r: (r[0], -r[1]))
     return int(pid), float(x), float(y)

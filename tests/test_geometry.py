@@ -337,3 +337,32 @@ def test_a_restart_across_a_gate_is_bitwise(tmp_path):
         r = psph("--quiet", "--restart", str(copy), "--snapshot", k)
         assert r.returncode == 0, r.stderr
         assert_same_run(run, copy)
+
+
+def test_a_grain_inside_a_named_boundary_trips_the_wall_guard():
+    from psph import guards
+    cfg = load(os.path.join(ROOT, "run", "chute_obstacle.toml"), ["sph.d=3e-3"])
+    quads, tbs = geometry.solid_quads(cfg.boundaries, cfg.sph.d, cfg.scene.wall_layers)
+    # the chute's two segments, the gate and the block (the gate's removed at its t_b)
+    assert len(quads) == 4 and sorted(tbs) == [0.0, 0.0, 0.0, 0.5]
+    assert geometry.in_quads(0.11, 0.015, quads)            # inside the block
+    assert not geometry.in_quads(0.11, 0.0295, quads)       # within d/2 of its top
+    assert geometry.in_quads(0.3, -0.004, quads)             # inside the runout's layers
+    assert not geometry.in_quads(0.3, 0.001, quads)          # on the runout
+    dist = serial_dist()
+    sim = Simulation(cfg, dist, *initial_share(cfg, dist))
+    diag = Diagnostics(sim)
+    assert diag.record()["in_walls"] == 0
+    p = sim.parts
+    k = int(np.flatnonzero(p.owned("kind") == 0)[0])
+    p.x[k] = (0.11, 0.015)
+    rec = diag.measure()
+    assert rec["in_walls"] == 1
+    assert guards.check(rec, cfg, 1.0, 1000)[0] == "grain inside a wall"
+    pid, x, y = guards.offender(sim, "grain inside a wall")
+    assert pid == int(p.id[k]) and (x, y) == (0.11, 0.015)
+    # the gate's solid stands until the gate opens
+    p.x[k] = (-0.2575, 0.25)
+    assert diag.measure()["in_walls"] == 1
+    sim.t = 0.6 * cfg.t_scale
+    assert diag.measure()["in_walls"] == 0
