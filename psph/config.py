@@ -253,6 +253,8 @@ def _toml_value(v) -> str:
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
     raise TypeError(f"cannot write {v!r} as TOML")
 
 
@@ -427,6 +429,17 @@ def _check_consistency(cfg: Config, source: str) -> None:
     msg = check_geometry(cfg)
     if msg:
         raise ConfigError(f"{source}: {msg}")
+    for b in cfg.bodies:
+        if not b.material:
+            continue
+        where = f"{source}: body {b.name!r}: material"
+        if cfg.material.model != "mu_i":
+            raise ConfigError(f"{where}: a body's own material sets the mu(I) friction; "
+                              f"material.model = {cfg.material.model!r} (use \"mu_i\")")
+        own = {"mu_s": cfg.material.mu_s, "mu_2": cfg.material.mu_2, **dict(b.material)}
+        if own["mu_2"] <= own["mu_s"]:
+            raise ConfigError(f"{where}.mu_2 = {own['mu_2']!r}: must exceed its mu_s = "
+                              f"{own['mu_s']!r} (mu(I) rises with I)")
 
 
 def _check_boundaries(cfg: Config, source: str) -> None:

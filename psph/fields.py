@@ -90,6 +90,10 @@ FIELDS: dict[str, Field] = {f.name: f for f in [
     Field("ed", "float64", 0, "-", "plastic volumetric strain of dilatancy",
           migrate=True, halo="step", snapshot=True, restart=True,
           needed_by="drucker_prager with material.psi_deg > 0"),
+    Field("mat", "float64", 0, "-", "the particle's material: 0 the scene's [material], k the "
+          "k-th [[body]] with a material table of its own (a whole number)",
+          migrate=True, halo="build", snapshot=True, restart=True,
+          needed_by="mu_i with a [[body]] material table"),
     Field("xref", "float64", 2, "m", "position at the last neighbour-list build",
           migrate=True, init_from="x"),
     Field("drho", "float64", 0, "kg/m^3/s", "density rate of the continuity equation (1)",

@@ -312,8 +312,13 @@ BODY_KEYS = {
     "shape": (None, "rectangle (2 opposite corners) or polygon (closed: the last point "
                     "repeats the first)"),
     "points": (None, "the points [[x, y], ...], m"),
+    "material": ({}, "the body's own friction, an inline table of material.mu_s, mu_2, i0 "
+                     "and grain_d (material.model = mu_i); the keys not given, and every other "
+                     "material key, are the scene's [material]"),
 }
 BODY_SHAPES = ("rectangle", "polygon")
+#: The [material] keys a body's own material table may set (the mu(I) friction).
+BODY_MATERIAL_KEYS = ("mu_s", "mu_2", "i0", "grain_d")
 
 
 @dataclass(frozen=True)
@@ -324,11 +329,15 @@ class Body:
     name: str
     shape: str
     points: tuple
+    material: tuple = ()
 
     def as_dict(self) -> dict:
         """The table, as a scene file would give it."""
-        return {"name": self.name, "shape": self.shape,
-                "points": [list(p) for p in self.points]}
+        out = {"name": self.name, "shape": self.shape,
+               "points": [list(p) for p in self.points]}
+        if self.material:
+            out["material"] = dict(self.material)
+        return out
 
     @property
     def polygon(self) -> tuple:
@@ -376,7 +385,18 @@ def parse_body(source: str, k: int, table) -> Body:
                               f"itself")
         if abs(polygon_area(pts)) == 0.0:
             raise ConfigError(f"{where}: points = {table['points']!r}: the polygon is empty")
-    return Body(name, shape, pts)
+    mat = table.get("material", {})
+    if not isinstance(mat, dict):
+        raise ConfigError(f"{where}: material = {mat!r}: expected an inline table, e.g. "
+                          f"{{mu_s = 0.5}}")
+    for key, value in mat.items():
+        if key not in BODY_MATERIAL_KEYS:
+            raise ConfigError(f"{where}: material.{key}: a body's own material sets "
+                              f"{', '.join(BODY_MATERIAL_KEYS)} only")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value) or value <= 0:
+            raise ConfigError(f"{where}: material.{key} = {value!r}: must be a number > 0")
+    return Body(name, shape, pts, tuple(sorted((k, float(v)) for k, v in mat.items())))
 
 
 def polygon_area(poly) -> float:
@@ -473,3 +493,16 @@ def in_quads(x, y, quads) -> bool:
         if inside:
             return True
     return False
+
+
+def material_indices(bodies) -> list[int]:
+    """Each body's material index: 0 for the scene's [material], k for the k-th body with a
+    material table of its own (the particles' ``mat`` field)."""
+    out, k = [], 0
+    for b in bodies:
+        if b.material:
+            k += 1
+            out.append(k)
+        else:
+            out.append(0)
+    return out

@@ -231,24 +231,33 @@ def granular_points(cfg: Config, bnd: np.ndarray) -> tuple[np.ndarray, np.ndarra
     A body's points closer than 0.75 d to a boundary particle of ``bnd`` (a body laid on a
     sloping boundary, off the lattice) or than d/2 to a granular one placed before are
     dropped."""
+    pts, qs, _ = granular_points_and_materials(cfg, bnd)
+    return pts, qs
+
+
+def granular_points_and_materials(cfg: Config, bnd: np.ndarray):
+    """:func:`granular_points` and each particle's material index
+    (:func:`psph.geometry.material_indices`; 0 for the column)."""
     sc, d = cfg.scene, cfg.sph.d
-    pts, qs = [], []
+    pts, qs, mats = [], [], []
     if sc.column:
         col = column_points(cfg)
         pts.append(col)
         qs.append(overburden(cfg, col))
+        mats.append(np.zeros(len(col)))
     lattice = body_lattice(cfg)
     placed = np.concatenate(pts) if pts else np.zeros((0, 2))
-    for body in cfg.bodies:
+    for body, k in zip(cfg.bodies, geometry.material_indices(cfg.bodies)):
         bp = geometry.body_points(body, lattice)
         bp = geometry.dedupe(bp, bnd, d, 0.75 * d)
         bp = geometry.dedupe(bp, placed, d)
         pts.append(bp)
         qs.append(body_overburden(cfg, body, bp))
+        mats.append(np.full(len(bp), float(k)))
         placed = np.concatenate([placed, bp])
     if not pts:
-        return np.zeros((0, 2)), np.zeros(0)
-    return np.concatenate(pts), np.concatenate(qs)
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+    return np.concatenate(pts), np.concatenate(qs), np.concatenate(mats)
 
 
 def named_id_ranges(cfg: Config) -> list[tuple[str, int, int, float]]:
@@ -282,7 +291,7 @@ def build(cfg: Config) -> Scene:
     sc, d = cfg.scene, cfg.sph.d
     walls = wall_points(cfg)
     bnd = np.concatenate([walls, *named_points(cfg, walls)])
-    col, q_col = granular_points(cfg, bnd)
+    col, q_col, mat = granular_points_and_materials(cfg, bnd)
 
     cf, _ = kernel_constants(cfg.h, cfg.sph.kernel)
     mass = cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, sc.lattice)
@@ -293,6 +302,8 @@ def build(cfg: Config) -> Scene:
     s[:len(col)] = initial_deviator(cfg, col, q_col)
     q = np.concatenate([q_col, overburden(cfg, bnd)])
     values = {"x": pos, "m": np.full(n, mass), "rho": initial_density(cfg, pos, q), "s": s}
+    if any(b.material for b in cfg.bodies):
+        values["mat"] = np.concatenate([mat, np.zeros(len(bnd))])
     if sc.velocity_x or sc.velocity_y:
         v = np.zeros((n, 2))
         v[:len(col)] = (sc.velocity_x, sc.velocity_y)

@@ -366,3 +366,28 @@ def test_a_grain_inside_a_named_boundary_trips_the_wall_guard():
     assert diag.measure()["in_walls"] == 1
     sim.t = 0.6 * cfg.t_scale
     assert diag.measure()["in_walls"] == 0
+
+
+def test_a_bodys_own_material_is_checked(tmp_path):
+    body = """[[body]]
+name = "gravel"
+shape = "rectangle"
+points = [[0.2, 0.0], [0.3, 0.03]]
+material = MAT
+"""
+    for mat, words in (("{phi_deg = 30.0}", "sets mu_s, mu_2, i0, grain_d only"),
+                       ("{mu_s = -1.0}", "material.mu_s = -1.0: must be a number > 0"),
+                       ("{mu_s = 0.7}", "material.mu_2 = 0.64: must exceed its mu_s = 0.7"),
+                       ("3", "expected an inline table")):
+        with pytest.raises(ConfigError, match=words.replace("(", r"\(").replace(".", r"\.")):
+            load(scene_file(tmp_path, body.replace("MAT", mat)))
+    with pytest.raises(ConfigError, match="sets the mu\\(I\\) friction"):
+        load(scene_file(tmp_path, body.replace("MAT", "{mu_s = 0.5}")),
+             ['material.model="drucker_prager"'])
+    cfg = load(scene_file(tmp_path, body.replace("MAT", "{mu_s = 0.5, mu_2 = 0.9}")))
+    assert dict(cfg.bodies[0].material) == {"mu_s": 0.5, "mu_2": 0.9}
+    sc = scene.build(cfg)
+    g = sc.kind == 0
+    mat = sc.values["mat"][g]
+    inside = geometry.inside(cfg.bodies[0].polygon, sc.values["x"][g])
+    assert np.all(mat[inside] == 1.0) and np.all(mat[~inside] == 0.0) and inside.any()

@@ -178,7 +178,8 @@ def test_a_periodic_flow_is_decomposition_independent():
 @pytest.mark.mpi(min_size=2)
 def test_the_chute_scene_is_decomposition_independent():
     # run/chute_obstacle.toml: a body on a sloping polyline, an obstacle, and a gate (opened
-    # here at t_b = 0.1, within the 1 000 steps, instead of the file's 0.5), bitwise
+    # here at t_b = 0.1, within the 1 000 steps, instead of the file's 0.5), and the body
+    # given a friction of its own (the field mat crosses the seams), bitwise
     import dataclasses
     import os
     from mpi4py import MPI
@@ -187,6 +188,8 @@ def test_the_chute_scene_is_decomposition_independent():
                ["parallel.rebalance_threshold=1.002"])
     cfg.boundaries = tuple(dataclasses.replace(b, remove_tb=0.1) if b.remove_tb else b
                            for b in cfg.boundaries)
+    cfg.bodies = tuple(dataclasses.replace(b, material=(("mu_2", 0.7), ("mu_s", 0.45)))
+                       for b in cfg.bodies)
     dist = Distributor(MPI.COMM_WORLD)
     par = Simulation(cfg, dist, *initial_share(cfg, dist))
     sc = scene.build(cfg)
@@ -195,10 +198,12 @@ def test_the_chute_scene_is_decomposition_independent():
         par.step()
         ser.step()
     assert ser.tb > 0.1
-    got = dist.gather_owned(par.parts, ("id",) + FIELDS)
-    ref = serial_dist().gather_owned(ser.parts, ("id",) + FIELDS)
+    fields = FIELDS + ("mat",)
+    got = dist.gather_owned(par.parts, ("id",) + fields)
+    ref = serial_dist().gather_owned(ser.parts, ("id",) + fields)
     assert len(got["id"]) == len(ref["id"]) < len(sc.ids)       # the gate has gone
+    assert ref["mat"].max() == 1.0
     a, b = np.argsort(got["id"]), np.argsort(ref["id"])
     np.testing.assert_array_equal(got["id"][a], ref["id"][b])
-    for f in FIELDS:
+    for f in fields:
         assert np.array_equal(got[f][a], ref[f][b]), f"{f} differs"

@@ -69,3 +69,27 @@ def test_the_chute_flow_passes_its_gate_and_reaches_the_obstacle(tmp_path):
     assert np.all(rec["force/gate"][after] == 0.0) and np.any(rec["force/gate"][~after] != 0)
     assert rec["force/obstacle"][:, 0].max() > 0.0
     assert rec["outflow"][-1] == 0
+
+
+def test_a_steep_bank_of_a_rougher_sand_stands(tmp_path):
+    # the same 40 deg bank with a friction of its own, mu_s = 1.0 (45 deg): it stands, beside
+    # the failure of test_a_bank_steeper_than_phi_fails_and_a_flatter_one_stands; and the run
+    # restarts bitwise with the particles' materials
+    import shutil
+    from test_io import assert_same_run
+    text = open(os.path.join(ROOT, "run", "slope_failure.toml")).read()
+    text = text.replace('name = "steep"\nshape = "polygon"',
+                        'name = "steep"\nshape = "polygon"\nmaterial = {mu_s = 1.0, mu_2 = 1.3}')
+    scene = tmp_path / "rough.toml"
+    scene.write_text(text)
+    out = tmp_path / "rough.h5"
+    r = psph(str(scene), "--output", str(out), *COARSE, "--set", "time.tb_end=6.0",
+             "--set", "output.snapshot_every_tb=1.5")
+    assert r.returncode == 0, r.stderr
+    steep, gentle = slope_failure.analyse(str(out))
+    assert steep["max_moved_d"] < 0.5 and gentle["max_moved_d"] < 0.5
+    copy = tmp_path / "restarted.h5"
+    shutil.copy(out, copy)
+    r = psph("--quiet", "--restart", str(copy), "--snapshot", "2")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(out, copy)

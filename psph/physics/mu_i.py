@@ -10,7 +10,9 @@ import math
 from typing import NamedTuple
 
 import numba as nb
+import numpy as np
 
+from ..fields import NO_FIELD
 from ..keys import Key, positive
 from ..operators import velocity_gradient
 from . import elastic
@@ -31,13 +33,14 @@ KEYS = {
 
 
 class Params(NamedTuple):
-    """Constants of the mu(I) pass."""
+    """Constants of the mu(I) pass; the friction constants are tables by material index
+    (0: the scene's [material]; k: the k-th [[body]] with a material of its own)."""
 
     g: float
-    mu_s: float
-    mu_2: float
-    i0: float
-    grain_d: float
+    mu_s: np.ndarray
+    mu_2: np.ndarray
+    i0: np.ndarray
+    grain_d: np.ndarray
     rho_s: float
 
 
@@ -74,17 +77,20 @@ def cap(sxx, syy, sxy, p, gdot, mu_s, mu_2, i0, grain_d, rho_s):
 
 
 @nb.njit(cache=True)
-def deviator_pass(n, kind, x, v, vol, minv, p, s, offsets, nbr, fw, dt, prm):
-    """Elastic trial over ``dt`` and the mu(I) cap for every granular particle held."""
+def deviator_pass(n, kind, x, v, vol, minv, p, s, offsets, nbr, fw, dt, prm, mat):
+    """Elastic trial over ``dt`` and the mu(I) cap for every granular particle held, with
+    the friction of its material ``mat[i]`` (a zero-length ``mat``: the scene's for all)."""
+    own = len(mat) > 0
     for i in range(n):
         if kind[i] != 0:
             continue
+        k = int(mat[i]) if own else 0
         lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
         sxx, syy, sxy = elastic.elastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx,
                                                  lyy, prm.g, dt)
         gdot = shear_rate(lxx, lxy, lyx, lyy)
-        sxx, syy, sxy = cap(sxx, syy, sxy, p[i], gdot, prm.mu_s, prm.mu_2, prm.i0,
-                            prm.grain_d, prm.rho_s)
+        sxx, syy, sxy = cap(sxx, syy, sxy, p[i], gdot, prm.mu_s[k], prm.mu_2[k], prm.i0[k],
+                            prm.grain_d[k], prm.rho_s)
         s[i, 0] = sxx
         s[i, 1] = syy
         s[i, 2] = sxy
@@ -98,6 +104,10 @@ class MuI(StressModel):
     uses = tuple(KEYS) + ("material.rho_s",) + elastic.USES
     holds_shear = True
 
+    def __init__(self, cfg):
+        super().__init__(cfg)
+        self._own = any(b.material for b in cfg.bodies)
+
     @classmethod
     def check(cls, cfg, source: str) -> None:
         mat = cfg.material
@@ -107,8 +117,15 @@ class MuI(StressModel):
 
     def params(self, cfg) -> Params:
         mat = cfg.material
-        return Params(elastic.shear_modulus(cfg), mat.mu_s, mat.mu_2, mat.i0, mat.grain_d,
-                      mat.rho_s)
+        rows = [{"mu_s": mat.mu_s, "mu_2": mat.mu_2, "i0": mat.i0, "grain_d": mat.grain_d}]
+        rows += [{**rows[0], **dict(b.material)} for b in cfg.bodies if b.material]
+        table = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+        return Params(elastic.shear_modulus(cfg), table["mu_s"], table["mu_2"], table["i0"],
+                      table["grain_d"], mat.rho_s)
+
+    def needs(self) -> tuple[str, ...]:
+        """The deviator, and each particle's material where a body has its own."""
+        return self.fields + (("mat",) if any(b.material for b in self.cfg.bodies) else ())
 
     def wave_speed(self) -> float:
         return elastic.wave_speed(self.cfg)
@@ -116,4 +133,4 @@ class MuI(StressModel):
     def deviator(self, sim) -> None:
         p, nl = sim.parts, sim.nlist
         deviator_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, p.p, p.s, nl.offsets, nl.nbr,
-                      nl.fw, sim.dt, self.prm)
+                      nl.fw, sim.dt, self.prm, p.mat if self._own else NO_FIELD)
