@@ -283,8 +283,10 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "guard": tripped[0] if tripped else None,
         "deposit": (front, top),
         # the deposit's front within 2 d of the floor's end: its runout is capped there
+        # (not where named boundaries may carry the flow on)
         "at_floor_end": ("right" not in cfg.scene.walls and "floor" in cfg.scene.walls
-                         and not cfg.boundaries and front >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
+                         and not cfg.boundaries
+                         and front >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
     }
     if dist.rank == 0 and summary["at_floor_end"] and not tripped:
         print(f"psph: warning: the deposit reaches the floor's end (x = {sim.physics.faces.true_faces.floor_hi:.4g} m), "

@@ -60,7 +60,7 @@ def model_class(cfg) -> type[StressModel]:
 
 def selection(cfg) -> dict:
     """The component classes ``cfg`` chooses, by role: kernel, density, model, wall_stress,
-    body_forces (a list), faces."""
+    wall_velocity, body_forces (a list), faces."""
     return {"kernel": kernel.CombinedKernel, "density": DENSITIES[cfg.sph.density],
             "model": model_class(cfg), "wall_stress": WALL_STRESSES[cfg.scene.wall_stress],
             "wall_velocity": WALL_VELOCITIES[cfg.scene.wall_velocity],
