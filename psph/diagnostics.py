@@ -22,7 +22,6 @@ import numba as nb
 import numpy as np
 
 from . import geometry
-from .scene import named_id_ranges
 
 #: Registry: name -> (units, description).  Drives the output and docs/output.md.
 FIELDS = {
@@ -193,7 +192,7 @@ class Diagnostics:
 
     def __init__(self, sim, my0: float | None = None):
         self.sim = sim
-        named = named_id_ranges(sim.cfg)
+        named = sim.named
         end = named[0][1] if named else np.iinfo(np.int64).max
         #: (name, wall number or -1, first id, end id) of each boundary whose force is kept
         self.walls = [(w, WALLS.index(w), 0, end) for w in WALLS if w in sim.cfg.scene.walls] \
@@ -216,8 +215,7 @@ class Diagnostics:
     def solids(self) -> np.ndarray:
         """The named boundaries' solids (:func:`psph.geometry.solid_quads`) standing now:
         a gate's no longer once it has opened."""
-        quads, tbs = self._quads
-        return quads[(tbs == 0.0) | (tbs > self.sim.tb)]
+        return geometry.standing(*self._quads, self.sim.tb)
 
     def measure(self) -> dict:
         """Reduce the current state; return one record (a dict over FIELDS)."""

@@ -478,6 +478,12 @@ def solid_quads(bs, d: float, wall_layers: int) -> tuple[np.ndarray, np.ndarray]
     return np.array(quads, dtype=np.float64).reshape(-1, 4, 2), np.array(tbs, dtype=np.float64)
 
 
+def standing(quads: np.ndarray, tbs: np.ndarray, tb: float) -> np.ndarray:
+    """The quads of :func:`solid_quads` whose boundary stands at ``tb``: all but the gates
+    that have opened (remove_tb in (0, tb])."""
+    return quads[(tbs == 0.0) | (tbs > tb)]
+
+
 @nb.njit(cache=True)
 def in_quads(x, y, quads) -> bool:
     """Whether (x, y) lies strictly inside one of the convex, counter-clockwise ``quads``

@@ -14,7 +14,7 @@ import numba as nb
 import numpy as np
 
 from .diagnostics import beyond_faces
-from .geometry import in_quads, solid_quads
+from .geometry import in_quads, solid_quads, standing
 from .keys import Key
 
 
@@ -162,7 +162,7 @@ def offender(sim, guard: str) -> tuple[int, float, float]:
     p = sim.parts
     quads, tbs = solid_quads(sim.cfg.boundaries, sim.cfg.sph.d, sim.cfg.scene.wall_layers)
     mine = worst_local(p.n_owned, p.kind, p.id, p.x, p.v, p.rho,
-                       sim.physics.faces.true_array, quads[(tbs == 0.0) | (tbs > sim.tb)],
+                       sim.physics.faces.true_array, standing(quads, tbs, sim.tb),
                        0.5 * sim.cfg.sph.d, sim.y_out, GUARDS[guard])
     rows = sim.dist.allgather(mine)
     score, pid, x, y = max(rows, key=lambda r: (r[0], -r[1]))

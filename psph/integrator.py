@@ -176,8 +176,10 @@ class Simulation:
         self.y_out = outside_level(cfg)
         #: the level whose crossing triggers the removal (open domain), else -inf
         self.y_leave = self.y_out if cfg.scene.outflow else -np.inf
-        #: the gates (named boundaries with remove_tb > 0): (t_b, first id, end id)
-        self.gates = [(tb, lo, hi) for _, lo, hi, tb in named_id_ranges(cfg) if tb > 0]
+        #: (name, first id, end id, remove_tb) of each named boundary (scene.named_id_ranges)
+        self.named = named_id_ranges(cfg)
+        #: the gates among them (remove_tb > 0): (t_b, first id, end id)
+        self.gates = [(tb, lo, hi) for _, lo, hi, tb in self.named if tb > 0]
         self.vmax = 0.0
         self.dmax = 0.0
         #: this rank's request to stop (a signal number, or any positive code; 0: none),

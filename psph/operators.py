@@ -222,3 +222,45 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
                 vy -= m[j] * pi * cgy
         acc[i, 0] = ax / rho[i] + vx + grav_x
         acc[i, 1] = ay / rho[i] + vy + grav
+
+
+@nb.njit(cache=True)
+def boundary_shepard(n, kind, a, offsets, nbr, w, sign):
+    """a_i = sign sum_j W_ij a_j / sum_j W_ij over the granular neighbours j of every boundary
+    particle i held ((12) interpolation, Shepard-normalised), for the 2 or 3 columns of
+    ``a``; 0 with none inside h.  Only boundary rows are written and only granular rows read:
+    the wall's deviator (D11, sign 1) and a no-slip wall's velocity (D26, sign -1)."""
+    nc = a.shape[1]
+    for i in range(n):
+        if kind[i] == 0:
+            continue
+        wsum = 0.0
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            if kind[j] == 0 and w[k] != 0.0:
+                wk = w[k]
+                wsum += wk
+                a0 += wk * a[j, 0]
+                a1 += wk * a[j, 1]
+                if nc > 2:
+                    a2 += wk * a[j, 2]
+        if wsum > 0.0:
+            a[i, 0] = sign * (a0 / wsum)
+            a[i, 1] = sign * (a1 / wsum)
+            if nc > 2:
+                a[i, 2] = sign * (a2 / wsum)
+        else:
+            for c in range(nc):
+                a[i, c] = 0.0
+
+
+@nb.njit(cache=True)
+def zero_boundary(n, kind, a):
+    """a_i = 0 for every boundary particle held."""
+    for i in range(n):
+        if kind[i] != 0:
+            for c in range(a.shape[1]):
+                a[i, c] = 0.0

@@ -224,20 +224,14 @@ def body_lattice(cfg: Config):
                                          d, sc.lattice)
 
 
-def granular_points(cfg: Config, bnd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The granular particles, the column's (``scene.column``) then each body's in turn, and
-    their overburden q (:func:`overburden`, :func:`body_overburden`).
+def granular_points(cfg: Config, bnd: np.ndarray):
+    """The granular particles, the column's (``scene.column``) then each body's in turn, with
+    their overburden q (:func:`overburden`, :func:`body_overburden`) and their material index
+    (:func:`psph.geometry.material_indices`; 0 for the column): three arrays.
 
     A body's points closer than 0.75 d to a boundary particle of ``bnd`` (a body laid on a
     sloping boundary, off the lattice) or than d/2 to a granular one placed before are
     dropped."""
-    pts, qs, _ = granular_points_and_materials(cfg, bnd)
-    return pts, qs
-
-
-def granular_points_and_materials(cfg: Config, bnd: np.ndarray):
-    """:func:`granular_points` and each particle's material index
-    (:func:`psph.geometry.material_indices`; 0 for the column)."""
     sc, d = cfg.scene, cfg.sph.d
     pts, qs, mats = [], [], []
     if sc.column:
@@ -291,7 +285,7 @@ def build(cfg: Config) -> Scene:
     sc, d = cfg.scene, cfg.sph.d
     walls = wall_points(cfg)
     bnd = np.concatenate([walls, *named_points(cfg, walls)])
-    col, q_col, mat = granular_points_and_materials(cfg, bnd)
+    col, q_col, mat = granular_points(cfg, bnd)
 
     cf, _ = kernel_constants(cfg.h, cfg.sph.kernel)
     mass = cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, sc.lattice)

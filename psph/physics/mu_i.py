@@ -125,7 +125,7 @@ class MuI(StressModel):
 
     def needs(self) -> tuple[str, ...]:
         """The deviator, and each particle's material where a body has its own."""
-        return self.fields + (("mat",) if any(b.material for b in self.cfg.bodies) else ())
+        return self.fields + (("mat",) if self._own else ())
 
     def wave_speed(self) -> float:
         return elastic.wave_speed(self.cfg)

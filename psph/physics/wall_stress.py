@@ -3,9 +3,8 @@ average of the granular neighbours' deviators, so that a wall resists shear as t
 does (``scene.wall_stress = "mirror"``, the default), or no deviator (``"pressure"``)."""
 from __future__ import annotations
 
-import numba as nb
-
 from ..keys import Key
+from ..operators import boundary_shepard, zero_boundary
 from .component import Component
 
 KEYS = {
@@ -16,42 +15,16 @@ KEYS = {
 }
 
 
-@nb.njit(cache=True)
 def mirror_pass(n, kind, s, offsets, nbr, w):
     """s_i = sum_j W_ij s_j / sum_j W_ij over the granular neighbours j of every boundary
-    particle i held ((12) interpolation, Shepard-normalised); 0 with none inside h."""
-    for i in range(n):
-        if kind[i] == 0:
-            continue
-        wsum = 0.0
-        axx = 0.0
-        ayy = 0.0
-        axy = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            if kind[j] == 0 and w[k] != 0.0:
-                wsum += w[k]
-                axx += w[k] * s[j, 0]
-                ayy += w[k] * s[j, 1]
-                axy += w[k] * s[j, 2]
-        if wsum > 0.0:
-            s[i, 0] = axx / wsum
-            s[i, 1] = ayy / wsum
-            s[i, 2] = axy / wsum
-        else:
-            s[i, 0] = 0.0
-            s[i, 1] = 0.0
-            s[i, 2] = 0.0
+    particle i held ((12) interpolation, Shepard-normalised); 0 with none inside h
+    (:func:`psph.operators.boundary_shepard`)."""
+    boundary_shepard(n, kind, s, offsets, nbr, w, 1.0)
 
 
-@nb.njit(cache=True)
 def zero_pass(n, kind, s):
     """s_i = 0 for every boundary particle held."""
-    for i in range(n):
-        if kind[i] != 0:
-            s[i, 0] = 0.0
-            s[i, 1] = 0.0
-            s[i, 2] = 0.0
+    zero_boundary(n, kind, s)
 
 
 class Mirror(Component):

@@ -6,9 +6,8 @@ wall's face is zero and the floor grips a shear flow.  The continuity equation a
 particles' positions keep the walls at rest."""
 from __future__ import annotations
 
-import numba as nb
-
 from ..keys import Key
+from ..operators import boundary_shepard, zero_boundary
 from .component import Component
 
 KEYS = {
@@ -21,38 +20,17 @@ KEYS = {
 }
 
 
-@nb.njit(cache=True)
 def extrapolate(n, kind, v, offsets, nbr, w):
     """v_i = -sum_j W_ij v_j / sum_j W_ij over the granular neighbours j of every boundary
     particle i held (a no-slip wall at rest: 2 v_wall - v~ with v_wall = 0); 0 with none
-    inside h.  Only boundary rows are written and only granular velocities read."""
-    for i in range(n):
-        if kind[i] == 0:
-            continue
-        wsum = 0.0
-        ax = 0.0
-        ay = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            if kind[j] == 0 and w[k] != 0.0:
-                wsum += w[k]
-                ax += w[k] * v[j, 0]
-                ay += w[k] * v[j, 1]
-        if wsum > 0.0:
-            v[i, 0] = -ax / wsum
-            v[i, 1] = -ay / wsum
-        else:
-            v[i, 0] = 0.0
-            v[i, 1] = 0.0
+    inside h (:func:`psph.operators.boundary_shepard`).  Only boundary rows are written and
+    only granular velocities read."""
+    boundary_shepard(n, kind, v, offsets, nbr, w, -1.0)
 
 
-@nb.njit(cache=True)
 def at_rest(n, kind, v):
     """v_i = 0 for every boundary particle held."""
-    for i in range(n):
-        if kind[i] != 0:
-            v[i, 0] = 0.0
-            v[i, 1] = 0.0
+    zero_boundary(n, kind, v)
 
 
 class Rest(Component):
