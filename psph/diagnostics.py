@@ -258,7 +258,7 @@ class Diagnostics:
         for c, (_, wall, lo, hi) in enumerate(self.walls):
             wall_pairs(p.n_owned, p.kind, p.id, p.x, nl.offsets, nl.nbr, nl.fw, wall, lo, hi,
                        self._fw)
-            sim.momentum_pass(self._fw, self._acc)
+            sim.momentum_pass(self._fw, self._acc, once=False)
             reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav_x, sim.momentum.grav,
                      self._sums, 5 + 2 * c)
         sim.physics.wall_velocity.restore(sim)

@@ -101,12 +101,15 @@ FIELDS: dict[str, Field] = {f.name: f for f in [
     Field("vol", "float64", 0, "m^2", "S = m / rho"),
     Field("minv", "float64", 3, "-", "inverse moment matrix (xx, yy, xy) of the gradient "
           "correction; the identity without it", fill=(1.0, 1.0, 0.0)),
+    Field("grad", "float64", 4, "1/s", "velocity gradient L of (12) (du/dx, du/dy, dv/dx, "
+          "dv/dy), of this step, for the stress models"),
     Field("acc", "float64", 2, "m/s^2", "acceleration"),
     Field("nnb", "int64", 0, "-", "granular neighbours closer than h"),
 ]}
 
 #: Fields every run holds, whatever its physics.
-CORE = ("id", "kind", "x", "v", "vp", "xref", "m", "rho", "p", "vol", "minv", "acc", "nnb")
+CORE = ("id", "kind", "x", "v", "vp", "xref", "m", "rho", "p", "vol", "minv", "grad", "acc",
+        "nnb")
 
 
 def ordered(names) -> tuple[str, ...]:

@@ -164,6 +164,8 @@ class Simulation:
         # neighbours' neighbours), plus the skin the lists tolerate
         self.halo_width = cfg.halo_width
         self.nlist = NeighbourList(self.h + self.skin)
+        #: partial sums of the pair-once momentum pass (grown with the particle arrays)
+        self._sums = np.zeros((0, 4))
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
         self.n_rebuilds = 0
@@ -251,28 +253,41 @@ class Simulation:
         """Fill the derived fields (kernel values, summation density, volumes, P, neighbour
         counts) of the current state without advancing it, for output and diagnostics."""
         self._pair_pass()
-        self.physics.model.volumes_and_pressures(self.parts)
 
-    def _pair_pass(self) -> None:
-        """Kernel values of every list entry and the density (or its rate), one sweep."""
+    def _pair_pass(self) -> bool:
+        """Kernel values of every list entry and the density (or its rate), one sweep, with
+        the volumes and pressures of the stress model (before the sweep with the continuity
+        equation, whose density is already this step's; after it with summation).  Where
+        the walls' velocity is the same in every term, the sweep also sums the velocity
+        gradient and, with the correction, M_i^-1, and finishes the gradient; returns
+        whether it did."""
         p, nl, ph = self.parts, self.nlist, self.physics
         cont = ph.density.continuity
+        fuse = cont and not ph.wall_velocity.sets_velocity
+        if cont:
+            ph.model.volumes_and_pressures(p)
         ops.pair_pass(p.n, p.x, p.v, p.m, p.kind, nl.offsets, nl.nbr, ph.kernel.prm, cont,
                       ph.wall_stress.needs_boundary_w or ph.wall_velocity.needs_boundary_w,
-                      nl.w, nl.fw, p.rho,
-                      p.drho if cont else NO_FIELD, p.nnb)
+                      nl.w, nl.fw, p.rho, p.drho if cont else NO_FIELD, p.nnb, p.vol, fuse,
+                      self.corr_strain, p.grad, p.minv)
+        if not cont:
+            ph.model.volumes_and_pressures(p)
+        return fuse
 
     def compute_forces(self) -> None:
         """All SPH passes of a step, ending with the accelerations of owned particles."""
         p, nl, ph, tm = self.parts, self.nlist, self.physics, self.timers
-        self._pair_pass()
+        fused = self._pair_pass()
         tm.lap("density")
-        if self.corr_strain:
+        if self.corr_strain and not fused:
             ops.correction(p.n, p.x, p.m, p.rho, nl.offsets, nl.nbr, nl.fw, True, p.minv)
             tm.lap("correction")
         # a no-slip wall's velocity in the strain rate and the viscosity (D26), then at rest
         ph.wall_velocity.set(self)
-        ph.model.stress(self)
+        if not fused:
+            ops.gradient_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, nl.offsets, nl.nbr, nl.fw,
+                              p.grad)
+        ph.model.deviator(self)
         ph.wall_stress.apply(self)
         tm.lap("stress")
         self.momentum_pass(nl.fw, p.acc)
@@ -281,13 +296,21 @@ class Simulation:
             force.apply(self)
         tm.lap("acceleration")
 
-    def momentum_pass(self, fw: np.ndarray, acc: np.ndarray) -> None:
+    def momentum_pass(self, fw: np.ndarray, acc: np.ndarray, once: bool = True) -> None:
         """The momentum equation (18) of the owned particles into ``acc``, over the list
         entries where ``fw`` (the gradient kernel's W'/r) is non-zero: ``nlist.fw`` for the
-        step; a wall's entries alone for the force on it (psph.diagnostics)."""
+        step, each pair visited once (:func:`psph.operators.momentum`); with ``once`` False,
+        over the full rows (a wall's entries alone for the force on it, psph.diagnostics)."""
         p, nl = self.parts, self.nlist
-        ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
-                         nl.offsets, nl.nbr, fw, self.momentum, acc)
+        if not once:
+            ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind,
+                             p.minv, nl.offsets, nl.nbr, fw, self.momentum, acc)
+            return
+        if self._sums.shape[0] < p.n:
+            self._sums = np.zeros((p.capacity, 4))
+        ops.momentum(p.n, p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
+                     nl.offsets, nl.nbr, fw, nl.by_id, nl.first_up, self.momentum, self._sums,
+                     acc)
 
     def step(self) -> None:
         """Advance one time step."""

@@ -92,6 +92,22 @@ def dw_f(r, h, cf):
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
+def w_f_q2(q2, cf):
+    """Interpolation kernel (13) from q^2 = r^2/h^2 < 1 alone: C_f (1 - q^2)^2 (1 - a q^2)."""
+    t = 1.0 - q2
+    return cf * t * t * (1.0 - A_F * q2)
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def fw_f_q2(q2, cf_h2):
+    """W_f'(r)/r of (13) from q^2 = r^2/h^2 < 1 alone, with ``cf_h2`` = C_f/h^2:
+    (C_f/h^2) [-4 (1 - q^2)(1 - a q^2) - 2 a (1 - q^2)^2], the derivative over r with q/r = 1/h
+    taken out, so that neither a square root nor a division is needed."""
+    t = 1.0 - q2
+    return cf_h2 * (-4.0 * t * (1.0 - A_F * q2) - 2.0 * A_F * t * t)
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
 def dw(r, h, c, form):
     """Radial derivative of the gradient kernel ``form`` (:class:`GradientKernel`)."""
     if form == GradientKernel.PAPER:

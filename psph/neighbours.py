@@ -75,6 +75,16 @@ def _count_or_fill(x, ids, n, rc2, ncx, ncy, cell_of, cell_start, order, offsets
     return total
 
 
+@nb.njit(cache=True)
+def _first_up(ids, n, offsets, nbr, first_up):
+    """first_up[i]: the first entry of row i whose neighbour has a higher global id than i."""
+    for i in range(n):
+        k = offsets[i]
+        while k < offsets[i + 1] and ids[nbr[k]] < ids[i]:
+            k += 1
+        first_up[i] = k
+
+
 class NeighbourList:
     """Verlet neighbour lists in CSR form, reusing their buffers between rebuilds.
 
@@ -94,6 +104,10 @@ class NeighbourList:
         self._cell_of = np.zeros(0, np.int64)
         self._order = np.zeros(0, np.int64)
         self._cell_start = np.zeros(1, np.int64)
+        #: the particles in ascending global id, and each row's first entry of a higher id:
+        #: the pair-once sweep of :func:`psph.operators.momentum`
+        self.by_id = np.zeros(0, np.int64)
+        self.first_up = np.zeros(0, np.int64)
 
     def build(self, x: np.ndarray, ids: np.ndarray) -> None:
         """Rebuild the lists for positions ``x`` (n, 2) with global ids ``ids`` (n,).
@@ -105,6 +119,8 @@ class NeighbourList:
             cap = int(n * 1.25) + 16
             self._cell_of = np.empty(cap, np.int64)
             self._order = np.empty(cap, np.int64)
+            self.first_up = np.empty(cap, np.int64)
+        self.by_id = np.argsort(ids, kind="stable")
         if self.offsets.shape[0] < n + 1:
             self.offsets = np.zeros(int(n * 1.25) + 17, np.int64)
         if n == 0:
@@ -127,6 +143,7 @@ class NeighbourList:
             self.fw = np.empty(cap)
         _count_or_fill(x, ids, n, rc2, ncx, ncy, self._cell_of, self._cell_start, self._order,
                        self.offsets, self.nbr, True)
+        _first_up(ids, n, self.offsets, self.nbr, self.first_up)
 
     def row(self, i: int) -> np.ndarray:
         """Neighbours of particle ``i`` (local indices), sorted by global id."""

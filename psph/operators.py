@@ -8,7 +8,9 @@ and ghost):
    gradient kernel and, where needed, w[k] = W_f(r_ij) (0 beyond h), computed once per step,
    with the density: summation ((15) resolved) or the continuity equation (1);
 2. :func:`correction` - the inverse moment matrix M_i^-1 of the gradient kernel;
-3. (the stress model's pass, which calls :func:`velocity_gradient`; the wall stress);
+3. the velocity gradient (12) of every granular particle: fused into :func:`pair_pass` and
+   finished by :func:`correct_gradient`, or :func:`gradient_pass`; then the stress model's
+   local update from it, and the wall stress;
 4. :func:`acceleration` - momentum (18) as resolved, Monaghan viscosity, gravity, for the
    owned granular particles only.
 
@@ -23,7 +25,7 @@ from typing import NamedTuple
 
 import numba as nb
 
-from .kernels import dw, w_f
+from .kernels import GradientKernel, dw, fw_f_q2, w_f, w_f_q2
 
 
 class Momentum(NamedTuple):
@@ -41,53 +43,115 @@ class Momentum(NamedTuple):
 
 
 @nb.njit(cache=True)
-def pair_pass(n, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, fw, rho, drho, nnb):
-    """Kernel values of every list entry, then the density, in one sweep.
+def pair_pass(n, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, fw, rho, drho, nnb,
+              vol, fuse, corr, grad, minv):
+    """Kernel values of every list entry, then the density, in one sweep; with ``fuse``, the
+    velocity gradient's sums too.
 
     ``kp`` is the kernel's record (:class:`psph.physics.kernel.Params`).  For each entry
     k = (i, j) inside h: fw[k] = W'(r)/r of the gradient kernel and, where a later sum needs
-    it (summation density, or a boundary row with a granular j when ``mirror``),
-    w[k] = W_f(r); both are 0 beyond h.  Then either the continuity equation (1)
+    it (summation density, or a boundary row when ``mirror``), w[k] = W_f(r) (the other
+    rows' w is not written); both are 0 beyond h.  Then either the continuity equation (1)
     d rho_i/dt = sum_j m_j (u_i - u_j) . grad W_ij into ``drho`` (same uncorrected gradient
     kernel as the momentum equation, so pressure work matches the change of elastic energy),
     or summation density rho_i = sum_j m_j W_f(r_ij), self term first ((12)/(15) resolved)
     into ``rho``.  ``nnb[i]`` counts the granular neighbours closer than h.  ``drho`` (with
     summation) and ``rho`` (with continuity) are not touched.
+
+    With ``fuse`` (continuity only: S_j = ``vol`` must be known before the sweep), each
+    granular row also gets the sums of (12) before M_i^-1, sum_j S_j u_ji (x) grad W_ij, in
+    ``grad`` (the terms and their order of :func:`velocity_gradient`, so the result is the
+    same to the bit); with ``corr`` too, every row's M_i^-1 of :func:`correction` (the same
+    sums) into ``minv``, and the granular rows' sums times it (:func:`correct_gradient`).
     """
     h = kp.h
     cf = kp.cf
     cg = kp.cg
     gk = kp.gradient
+    # with the derivative of (13) as gradient kernel (D4), W'/r and W are polynomials in
+    # q^2 = r^2/h^2: no square root and no division per entry
+    poly = gk == GradientKernel.INTERPOLATION
+    h2 = h * h
+    inv_h2 = 1.0 / h2
+    cg_h2 = cg * inv_h2
     w0 = w_f(0.0, h, cf)
     for i in range(n):
         acc = 0.0 if continuity else m[i] * w0
         cnt = 0
         want_w = (not continuity) or (mirror and kind[i] != 0)
+        sums = fuse and kind[i] == 0
+        moment = fuse and corr
+        mxx = 0.0
+        myy = 0.0
+        mxy = 0.0
+        rxx = 0.0
+        rxy = 0.0
+        ryx = 0.0
+        ryy = 0.0
+        vix = v[i, 0]
+        viy = v[i, 1]
         for k in range(offsets[i], offsets[i + 1]):
             j = nbr[k]
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             r2 = dx * dx + dy * dy
-            if r2 < h * h and r2 > 0.0:
-                r = math.sqrt(r2)
-                f = dw(r, h, cg, gk) / r
+            if r2 < h2 and r2 > 0.0:
+                if poly:
+                    q2 = r2 * inv_h2
+                    f = fw_f_q2(q2, cg_h2)
+                    wk = w_f_q2(q2, cf) if want_w else 0.0
+                else:
+                    r = math.sqrt(r2)
+                    f = dw(r, h, cg, gk) / r
+                    wk = w_f(r, h, cf) if want_w else 0.0
                 fw[k] = f
-                wk = w_f(r, h, cf) if want_w else 0.0
-                w[k] = wk
+                if want_w:
+                    w[k] = wk
                 if continuity:
-                    acc += m[j] * f * ((v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy)
+                    acc += m[j] * f * ((vix - v[j, 0]) * dx + (viy - v[j, 1]) * dy)
                 else:
                     acc += m[j] * wk
+                if moment:
+                    fm = -vol[j] * f
+                    mxx += fm * dx * dx
+                    myy += fm * dy * dy
+                    mxy += fm * dx * dy
+                if sums:
+                    fv = vol[j] * f
+                    gx = fv * dx
+                    gy = fv * dy
+                    dux = v[j, 0] - vix
+                    duy = v[j, 1] - viy
+                    rxx += dux * gx
+                    rxy += dux * gy
+                    ryx += duy * gx
+                    ryy += duy * gy
                 if kind[j] == 0:
                     cnt += 1
             else:
                 fw[k] = 0.0
-                w[k] = 0.0
+                if want_w:
+                    w[k] = 0.0
         if continuity:
             drho[i] = acc
         else:
             rho[i] = acc
         nnb[i] = cnt
+        if moment:
+            a, b, c = inverse_moment(mxx, myy, mxy)
+            minv[i, 0] = a
+            minv[i, 1] = b
+            minv[i, 2] = c
+            if sums:
+                grad[i, 0] = a * rxx + c * rxy
+                grad[i, 1] = c * rxx + b * rxy
+                grad[i, 2] = a * ryx + c * ryy
+                grad[i, 3] = c * ryx + b * ryy
+        elif sums:
+            grad[i, 0] = rxx
+            grad[i, 1] = rxy
+            grad[i, 2] = ryx
+            grad[i, 3] = ryy
 
 
 @nb.njit(cache=True)
@@ -118,20 +182,20 @@ def correction(n, x, m, rho, offsets, nbr, fw, enabled, minv):
                 mxx += f * dx * dx
                 myy += f * dy * dy
                 mxy += f * dx * dy
-        tr = mxx + myy
-        det = mxx * myy - mxy * mxy
-        if tr <= 0.0:
-            minv[i, 0] = 1.0
-            minv[i, 1] = 1.0
-            minv[i, 2] = 0.0
-        elif det > 1e-2 * (0.5 * tr) ** 2:
-            minv[i, 0] = myy / det
-            minv[i, 1] = mxx / det
-            minv[i, 2] = -mxy / det
-        else:
-            minv[i, 0] = 2.0 / tr
-            minv[i, 1] = 2.0 / tr
-            minv[i, 2] = 0.0
+        minv[i, 0], minv[i, 1], minv[i, 2] = inverse_moment(mxx, myy, mxy)
+
+
+@nb.njit(cache=True, inline="always")
+def inverse_moment(mxx, myy, mxy):
+    """M^-1 of the symmetric M = (mxx, myy, mxy) as (xx, yy, xy); the scalar normalisation
+    2/tr M where det M is below 1e-2 (tr M / 2)^2, the identity where tr M <= 0."""
+    tr = mxx + myy
+    det = mxx * myy - mxy * mxy
+    if tr <= 0.0:
+        return 1.0, 1.0, 0.0
+    if det > 1e-2 * (0.5 * tr) ** 2:
+        return myy / det, mxx / det, -mxy / det
+    return 2.0 / tr, 2.0 / tr, 0.0
 
 
 @nb.njit(cache=True)
@@ -140,25 +204,87 @@ def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
 
     ``vol`` holds S_j = m_j / rho_j.  Returns (Lxx, Lxy, Lyx, Lyy).
     """
-    lxx = 0.0
-    lxy = 0.0
-    lyx = 0.0
-    lyy = 0.0
+    # sum_j S_j u_ji (x) grad W_ij first; M_i^-1 (symmetric) applied once to the sums
+    rxx = 0.0
+    rxy = 0.0
+    ryx = 0.0
+    ryy = 0.0
+    vix = v[i, 0]
+    viy = v[i, 1]
     for k in range(offsets[i], offsets[i + 1]):
         if fw[k] != 0.0:
             j = nbr[k]
             f = vol[j] * fw[k]
             gx = f * (x[i, 0] - x[j, 0])
             gy = f * (x[i, 1] - x[j, 1])
-            cgx = minv[i, 0] * gx + minv[i, 2] * gy
-            cgy = minv[i, 2] * gx + minv[i, 1] * gy
-            dux = v[j, 0] - v[i, 0]
-            duy = v[j, 1] - v[i, 1]
-            lxx += dux * cgx
-            lxy += dux * cgy
-            lyx += duy * cgx
-            lyy += duy * cgy
+            dux = v[j, 0] - vix
+            duy = v[j, 1] - viy
+            rxx += dux * gx
+            rxy += dux * gy
+            ryx += duy * gx
+            ryy += duy * gy
+    lxx = minv[i, 0] * rxx + minv[i, 2] * rxy
+    lxy = minv[i, 2] * rxx + minv[i, 1] * rxy
+    lyx = minv[i, 0] * ryx + minv[i, 2] * ryy
+    lyy = minv[i, 2] * ryx + minv[i, 1] * ryy
     return lxx, lxy, lyx, lyy
+
+
+@nb.njit(cache=True)
+def gradient_pass(n, kind, x, v, vol, minv, offsets, nbr, fw, grad):
+    """``grad[i]`` = (Lxx, Lxy, Lyx, Lyy) of :func:`velocity_gradient` for every granular
+    particle held (the sweep of its own, where :func:`pair_pass` cannot fuse it)."""
+    for i in range(n):
+        if kind[i] != 0:
+            continue
+        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
+        grad[i, 0] = lxx
+        grad[i, 1] = lxy
+        grad[i, 2] = lyx
+        grad[i, 3] = lyy
+
+
+@nb.njit(cache=True)
+def correct_gradient(n, kind, minv, grad):
+    """The sums of :func:`pair_pass` times M_i^-1 (symmetric), for every granular particle
+    held: L = R M_i^-1, as :func:`velocity_gradient` finishes them."""
+    for i in range(n):
+        if kind[i] != 0:
+            continue
+        rxx = grad[i, 0]
+        rxy = grad[i, 1]
+        ryx = grad[i, 2]
+        ryy = grad[i, 3]
+        grad[i, 0] = minv[i, 0] * rxx + minv[i, 2] * rxy
+        grad[i, 1] = minv[i, 2] * rxx + minv[i, 1] * rxy
+        grad[i, 2] = minv[i, 0] * ryx + minv[i, 2] * ryy
+        grad[i, 3] = minv[i, 2] * ryx + minv[i, 1] * ryy
+
+
+@nb.njit(cache=True, inline="always")
+def pair_force(f, dx, dy, dvx, dvy, txx, tyy, txy, mxx, myy, mxy, corr, rsum, eh2, acs_h):
+    """The terms of a pair (i, j) in (18), from scalars only (a call per entry that passed
+    arrays would cost two reference counts each): f = W'(r_ij)/r_ij, x_ij, u_ij,
+    T = sigma_i + sigma_j, M_i^-1 + M_j^-1 (with ``corr``) and rho_i + rho_j.  Returns the
+    stress part F = T . G_ij, the viscous factor q = Pi_ij / m_j (0 unless approaching) and
+    G_ij; i gets S_j F / rho_i + m_j q G_ij.  Every input is symmetric in (i, j) or changes
+    sign with it, so (j, i) gives the same bits with the sign of G."""
+    gx = f * dx
+    gy = f * dy
+    if corr:
+        cgx = 0.5 * mxx * gx + 0.5 * mxy * gy
+        cgy = 0.5 * mxy * gx + 0.5 * myy * gy
+    else:
+        cgx = gx
+        cgy = gy
+    fx = txx * cgx + txy * cgy
+    fy = txy * cgx + tyy * cgy
+    vdotr = dvx * dx + dvy * dy
+    q = 0.0
+    if vdotr < 0.0:
+        # Pi_ij / m_j = -a_mu Cs h u_ij.x_ij / ((r^2 + e_r h^2) rho_bar_ij), one division
+        q = acs_h * vdotr / ((dx * dx + dy * dy + eh2) * (0.5 * rsum))
+    return fx, fy, q, cgx, cgy
 
 
 @nb.njit(cache=True)
@@ -169,23 +295,29 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
 
     Pi_ij = -a_mu Cs mu_ij / rho_bar_ij, mu_ij = h u_ij.x_ij / (r^2 + e_r h^2), only on
     approach (u_ij.x_ij < 0).  Written for owned granular particles; others get zero.
-    ``mp`` is the :class:`Momentum` record.
+    ``mp`` is the :class:`Momentum` record.  Over the full rows of the owned particles:
+    the wall-force diagnostics (which select a wall's entries of the granular rows) and the
+    tests; the step uses :func:`momentum`, which gives the same bits.
     """
-    h = mp.h
     corr = mp.corr
-    alpha_visc = mp.alpha_visc
-    cs = mp.cs
-    grav = mp.grav
-    grav_x = mp.grav_x
-    eh2 = mp.eps_visc * h * h
+    eh2 = mp.eps_visc * mp.h * mp.h
+    acs_h = mp.alpha_visc * mp.cs * mp.h
     for i in range(n_owned):
         if kind[i] != 0:
             acc[i, 0] = 0.0
             acc[i, 1] = 0.0
             continue
+        xi = x[i, 0]
+        yi = x[i, 1]
+        vxi = v[i, 0]
+        vyi = v[i, 1]
         sixx = s[i, 0] - p[i]
         siyy = s[i, 1] - p[i]
         sixy = s[i, 2]
+        mixx = minv[i, 0]
+        miyy = minv[i, 1]
+        mixy = minv[i, 2]
+        rhoi = rho[i]
         ax = 0.0
         ay = 0.0
         vx = 0.0
@@ -195,33 +327,98 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
             if f == 0.0:
                 continue
             j = nbr[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            gx = f * dx
-            gy = f * dy
-            if corr:
-                axx = 0.5 * (minv[i, 0] + minv[j, 0])
-                ayy = 0.5 * (minv[i, 1] + minv[j, 1])
-                axy = 0.5 * (minv[i, 2] + minv[j, 2])
-                cgx = axx * gx + axy * gy
-                cgy = axy * gx + ayy * gy
-            else:
-                cgx = gx
-                cgy = gy
-            txx = sixx + s[j, 0] - p[j]
-            tyy = siyy + s[j, 1] - p[j]
-            txy = sixy + s[j, 2]
-            c = vol[j]
-            ax += c * (txx * cgx + txy * cgy)
-            ay += c * (txy * cgx + tyy * cgy)
-            vdotr = (v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy
-            if vdotr < 0.0:
-                mu = h * vdotr / (dx * dx + dy * dy + eh2)
-                pi = -alpha_visc * cs * mu / (0.5 * (rho[i] + rho[j]))
-                vx -= m[j] * pi * cgx
-                vy -= m[j] * pi * cgy
-        acc[i, 0] = ax / rho[i] + vx + grav_x
-        acc[i, 1] = ay / rho[i] + vy + grav
+            fx, fy, q, cgx, cgy = pair_force(
+                f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
+                sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2],
+                mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2], corr, rhoi + rho[j],
+                eh2, acs_h)
+            ax += vol[j] * fx
+            ay += vol[j] * fy
+            if q != 0.0:
+                vx += (m[j] * q) * cgx
+                vy += (m[j] * q) * cgy
+        acc[i, 0] = ax / rho[i] + vx + mp.grav_x
+        acc[i, 1] = ay / rho[i] + vy + mp.grav
+
+
+@nb.njit(cache=True)
+def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, order, start,
+             mp, sums, acc):
+    """:func:`acceleration` with each pair visited once.
+
+    The rows of all ``n`` particles held are taken in ``order`` (ascending global id), each
+    from entry ``start[i]`` (its first neighbour of a higher id) on; a pair's terms
+    (:func:`pair_force`) are computed once, with the lower id as i, and added to i and, with
+    the opposite sign and the other's S and m, to j, through the partial sums ``sums``
+    (n, 4).  A particle thus receives its terms in ascending neighbour id, from the lower
+    ids' rows and then its own: the order and the bits of its full row, so the result does
+    not depend on the decomposition.  Sums of ghosts and boundary particles are formed and
+    dropped; a boundary row passes terms to its granular neighbours only.
+    """
+    corr = mp.corr
+    eh2 = mp.eps_visc * mp.h * mp.h
+    acs_h = mp.alpha_visc * mp.cs * mp.h
+    for i in range(n):
+        for c in range(4):
+            sums[i, c] = 0.0
+    for r in range(n):
+        i = order[r]
+        xi = x[i, 0]
+        yi = x[i, 1]
+        vxi = v[i, 0]
+        vyi = v[i, 1]
+        sixx = s[i, 0] - p[i]
+        siyy = s[i, 1] - p[i]
+        sixy = s[i, 2]
+        mixx = minv[i, 0]
+        miyy = minv[i, 1]
+        mixy = minv[i, 2]
+        rhoi = rho[i]
+        if kind[i] != 0:
+            for k in range(start[i], offsets[i + 1]):
+                j = nbr[k]
+                f = fw[k]
+                if f == 0.0 or kind[j] != 0:
+                    continue
+                fx, fy, q, cgx, cgy = pair_force(
+                    f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
+                    sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2],
+                    mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2], corr,
+                    rhoi + rho[j], eh2, acs_h)
+                sums[j, 0] -= vol[i] * fx
+                sums[j, 1] -= vol[i] * fy
+                sums[j, 2] -= (m[i] * q) * cgx
+                sums[j, 3] -= (m[i] * q) * cgy
+            if i < n_owned:
+                acc[i, 0] = 0.0
+                acc[i, 1] = 0.0
+            continue
+        ax = sums[i, 0]
+        ay = sums[i, 1]
+        vx = sums[i, 2]
+        vy = sums[i, 3]
+        for k in range(start[i], offsets[i + 1]):
+            f = fw[k]
+            if f == 0.0:
+                continue
+            j = nbr[k]
+            fx, fy, q, cgx, cgy = pair_force(
+                f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
+                sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2],
+                mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2], corr, rhoi + rho[j],
+                eh2, acs_h)
+            ax += vol[j] * fx
+            ay += vol[j] * fy
+            sums[j, 0] -= vol[i] * fx
+            sums[j, 1] -= vol[i] * fy
+            if q != 0.0:
+                vx += (m[j] * q) * cgx
+                vy += (m[j] * q) * cgy
+                sums[j, 2] -= (m[i] * q) * cgx
+                sums[j, 3] -= (m[i] * q) * cgy
+        if i < n_owned:
+            acc[i, 0] = ax / rho[i] + vx + mp.grav_x
+            acc[i, 1] = ay / rho[i] + vy + mp.grav
 
 
 @nb.njit(cache=True)

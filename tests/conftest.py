@@ -30,3 +30,33 @@ def lattice_cloud(nx=9, ny=9, d=1.0, lattice="hex", jitter=0.0, seed=0):
     if jitter:
         pts = pts + np.random.default_rng(seed).uniform(-jitter, jitter, pts.shape) * d
     return pts
+
+
+#: Relative nudges of Cs for an ensemble of a flow: a granular collapse or slide amplifies
+#: rounding, so that one run's front, late E_k or slip scatters widely under a change of
+#: Cs by 2e-5 (docs/validation.md, "One run is one draw"); such figures are tested as the
+#: median or mean of three runs, never of one.
+NUDGES = (-2e-5, 0.0, 2e-5)
+
+
+def ensemble_cs(cs):
+    """The sound speeds of an ensemble of three runs about ``cs``."""
+    return [cs * (1.0 + e) for e in NUDGES]
+
+
+def run_all(cmds, jobs=2, timeout=600, cwd=None):
+    """Run the command lines ``cmds`` (lists) in ``cwd``, ``jobs`` at a time; return their
+    CompletedProcess results (returncode, stdout, stderr) in order."""
+    import subprocess
+    out = [None] * len(cmds)
+    live = []
+    todo = list(enumerate(cmds))
+    while todo or live:
+        while todo and len(live) < jobs:
+            k, cmd = todo.pop(0)
+            live.append((k, subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE,
+                                             stderr=subprocess.PIPE, text=True)))
+        k, proc = live.pop(0)
+        so, se = proc.communicate(timeout=timeout)
+        out[k] = subprocess.CompletedProcess(proc.args, proc.returncode, so, se)
+    return out

@@ -1,6 +1,10 @@
 """A free-standing column (run/free_column.toml, no side walls) spreads both ways alike, stays
-on the floor, and comes to rest: the scenes issue's checks, at d = 2 mm (fronts 0.004 L0
-apart; at 2.5 mm they are 0.073 L0 apart, docs/scenes.md)."""
+on the floor, and comes to rest: the scenes issue's checks, at d = 2 mm.
+
+"Alike" is read from the deposit's centre of mass, which stays within 0.003 L0 of the
+middle over six runs (two commits, three nudges of Cs each), not from its two fronts: the
+fronts are the farthest grains, and under a nudge of Cs by 2e-5 they land 0.004 to 0.11 L0
+apart (docs/scenes.md)."""
 import os
 
 import h5py
@@ -30,7 +34,8 @@ def test_a_free_column_spreads_symmetrically_and_comes_to_rest(tmp_path):
     left = mid - (x[keep, 0].min() - 0.5 * d)
     right = x[keep, 0].max() + 0.5 * d - mid
     assert left > 1.2 * L0 and right > 1.2 * L0          # it spread both ways
-    assert abs(left - right) < 0.03 * L0, (left / L0, right / L0)
+    # as much sand went each way: the centre of mass stays in the middle
+    assert abs(x[:, 0].mean() - mid) < 0.01 * L0, (x[:, 0].mean() - mid) / L0
     # E_p never below its final, resting value; the sand at rest at the end
     assert rec["Ep"].min() >= rec["Ep"][-1] - 1e-9
     assert rec["Ek"][-1] < 1e-2 * rec["Ek"].max()

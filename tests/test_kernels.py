@@ -52,3 +52,15 @@ def test_support_and_derivatives():
         assert dw_g(r, H, cg) == pytest.approx(num_g, rel=1e-6)
     # (14)'s slope does not vanish at the origin (no pairing); (13)'s does
     assert dw_g(0.0, H, cg) < 0 and dw_f(0.0, H, cf) == 0.0
+
+
+def test_the_q_squared_forms_are_the_kernel_and_its_derivative_over_r():
+    # the pair pass evaluates W_f and W_f'/r from q^2 alone (no square root, no division)
+    from psph.kernels import fw_f_q2, w_f_q2
+    h = 1.1e-3
+    cf, _ = kernel_constants(h, "normalised")
+    for r in np.linspace(0.01, 0.999, 40) * h:
+        q2 = (r / h) ** 2
+        assert w_f_q2(q2, cf) == pytest.approx(w_f(r, h, cf), rel=1e-12, abs=1e-12 * cf)
+        assert fw_f_q2(q2, cf / h ** 2) == pytest.approx(dw_f(r, h, cf) / r, rel=1e-12,
+                                                         abs=1e-12 * cf / h ** 2)

@@ -27,7 +27,8 @@ def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1, v=None, ki
     kind = np.zeros(n, np.int8) if kind is None else kind
     nl.drho, nl.nnb = np.zeros(n), np.zeros(n, np.int64)
     ops.pair_pass(n, x, v, m, kind, nl.offsets, nl.nbr, KernelParams(h, cf, cg, gk), True,
-                  False, nl.w, nl.fw, np.zeros(n), nl.drho, nl.nnb)
+                  False, nl.w, nl.fw, np.zeros(n), nl.drho, nl.nnb, np.zeros(n), False, False,
+                  np.zeros((n, 4)), np.zeros((n, 3)))
     return h, cf, cg, m, nl
 
 
@@ -138,7 +139,8 @@ def test_density_summation_is_rho0_on_the_lattice():
     rho = np.zeros(n)
     nnb = np.zeros(n, np.int64)
     ops.pair_pass(n, x, np.zeros((n, 2)), m, np.zeros(n, np.int8), nl.offsets, nl.nbr,
-                  KernelParams(h, cf, cg, 1), False, False, nl.w, nl.fw, rho, np.zeros(0), nnb)
+                  KernelParams(h, cf, cg, 1), False, False, nl.w, nl.fw, rho, np.zeros(0), nnb,
+                  np.zeros(n), False, False, np.zeros((n, 4)), np.zeros((n, 3)))
     inner = interior(x, 1.5 * h)
     np.testing.assert_allclose(rho[inner], RHO0, rtol=1e-13)
     assert np.all(nnb[inner] == 6)
@@ -155,3 +157,65 @@ def test_continuity_rate_of_uniform_compression():
     mm = lattice_moment(h, cg, m[0], "hex", 1)
     inner = interior(x, 1.5 * h)
     np.testing.assert_allclose(drho[inner], RHO0 * mm * 2 * k, rtol=1e-12)
+
+
+def _shuffled_state(seed, corr, fuse_corr=False):
+    """A jittered cloud stored out of id order, with boundary particles and 'ghosts' (the
+    last quarter of the rows, not owned), as a strip sees it; the pair pass sums the
+    velocity gradient (and, with ``fuse_corr``, M^-1 and the corrected gradient)."""
+    x = lattice_cloud(14, 12, D, "hex", jitter=0.2, seed=seed)
+    n = len(x)
+    rng = np.random.default_rng(seed)
+    ids = rng.permutation(n).astype(np.int64) * 3 + 7
+    kind = (rng.uniform(size=n) < 0.2).astype(np.int8)
+    h = 1.1 * D
+    cf, cg = kernel_constants(h, "normalised")
+    m = np.full(n, RHO0 / lattice_kernel_sum(h, D, cf, "hex"))
+    nl = NeighbourList(h * 1.3)
+    nl.build(x, ids)
+    v, rho, s = random_state(n, seed)
+    p = np.maximum(rho / RHO0 - 1.0, 0.0) * 400.0
+    drho, nnb, grad = np.zeros(n), np.zeros(n, np.int64), np.zeros((n, 4))
+    minv = np.full((n, 3), np.nan)
+    ops.pair_pass(n, x, v, m, kind, nl.offsets, nl.nbr, KernelParams(h, cf, cf, 1), True,
+                  False, nl.w, nl.fw, rho, drho, nnb, m / rho, True, fuse_corr, grad, minv)
+    if not fuse_corr:
+        ops.correction(n, x, m, rho, nl.offsets, nl.nbr, nl.fw, corr, minv)
+    return x, v, m, rho, p, s, kind, minv, nl, h, grad
+
+
+@pytest.mark.parametrize("corr", [False, True])
+def test_each_pair_once_gives_the_full_rows_to_the_bit(corr):
+    # the pair-once sweep adds each particle's terms in ascending neighbour id, as its full
+    # row does, and computes a pair's terms so that both sides get the same bits: the two
+    # momentum sums agree exactly, whatever the storage order
+    x, v, m, rho, p, s, kind, minv, nl, h, _ = _shuffled_state(3, corr)
+    n = len(x)
+    n_owned = 3 * n // 4
+    mp = ops.Momentum(h, corr, 0.5, 20.0, 0.001, -9.81, 0.3)
+    full, once = np.zeros((n, 2)), np.full((n, 2), np.nan)
+    ops.acceleration(n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
+                     nl.fw, mp, full)
+    ops.momentum(n, n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
+                 nl.fw, nl.by_id, nl.first_up, mp, np.zeros((n, 4)), once)
+    assert np.array_equal(once[:n_owned], full[:n_owned])
+    assert np.all(once[:n_owned][kind[:n_owned] != 0] == 0.0)
+    assert np.abs(full[:n_owned][kind[:n_owned] == 0]).max() > 1.0
+
+
+@pytest.mark.parametrize("corr", [False, True])
+def test_the_gradient_summed_in_the_pair_pass_is_the_gradient_pass_to_the_bit(corr):
+    x, v, m, rho, p, s, kind, minv, nl, h, fused = _shuffled_state(4, corr)
+    n = len(x)
+    if corr:
+        ops.correct_gradient(n, kind, minv, fused)
+    own = np.zeros((n, 4))
+    ops.gradient_pass(n, kind, x, v, m / rho, minv, nl.offsets, nl.nbr, nl.fw, own)
+    g = kind == 0
+    assert np.array_equal(fused[g], own[g])
+    assert np.abs(own[g]).max() > 0.01
+    # the moment matrix and the corrected gradient taken in the pair pass itself: the same
+    _, _, _, _, _, _, _, minv2, _, _, fused2 = _shuffled_state(4, corr, fuse_corr=True)
+    if corr:
+        assert np.array_equal(minv2, minv)
+        assert np.array_equal(fused2[g], own[g])

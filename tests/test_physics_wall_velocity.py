@@ -9,7 +9,7 @@ from psph.driver import initial_share
 from psph.integrator import Simulation
 from psph.physics.wall_velocity import at_rest, extrapolate
 
-from conftest import serial_dist
+from conftest import ensemble_cs, serial_dist
 
 
 def test_a_boundary_particle_moves_against_its_granular_neighbours():
@@ -29,32 +29,41 @@ def test_a_boundary_particle_moves_against_its_granular_neighbours():
     np.testing.assert_array_equal(v[2:], [[1.0, 0.5], [3.0, -0.5]])
 
 
-def layer(wall_velocity):
+def layer(wall_velocity, cs):
+    """Mean x-speeds of the bottom and top 2 mm of a periodic mu(I) layer on 25 deg, over
+    t_b = 3 to 4 (every 50 steps), and the walls' largest speed at the end."""
     cfg = load(None, ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.03",
-                      "scene.height=0.02", "sph.d=1e-3", "sph.cs=20.0", 'material.model="mu_i"',
-                      "scene.slope_deg=25.0", "sph.h_over_d=1.3",
+                      "scene.height=0.02", "sph.d=1e-3", f"sph.cs={cs!r}",
+                      'material.model="mu_i"', "scene.slope_deg=25.0", "sph.h_over_d=1.3",
                       f'scene.wall_velocity="{wall_velocity}"'])
     dist = serial_dist()
     sim = Simulation(cfg, dist, *initial_share(cfg, dist))
+    bottom, top = [], []
     while sim.tb < 4.0:
         sim.step()
+        if sim.tb >= 3.0 and sim.step_count % 50 == 0:
+            p = sim.parts
+            g = p.owned("kind") == 0
+            x, v = p.owned("x")[g], p.owned("v")[g]
+            bottom.append(v[x[:, 1] < 2e-3, 0].mean())
+            top.append(v[x[:, 1] > x[:, 1].max() - 2e-3, 0].mean())
     p = sim.parts
-    g = p.owned("kind") == 0
-    x, v = p.owned("x")[g], p.owned("v")[g]
-    bottom = v[x[:, 1] < 2e-3, 0].mean()
-    top = v[x[:, 1] > x[:, 1].max() - 2e-3, 0].mean()
-    return bottom, top, np.abs(p.owned("v")[~g]).max()
+    return np.mean(bottom), np.mean(top), np.abs(p.owned("v")[p.owned("kind") != 0]).max()
 
 
 @pytest.mark.parametrize("wall_velocity", ["rest", "no_slip"])
 def test_a_layer_on_a_slope_slips_less_on_a_no_slip_floor(wall_velocity):
     # mu(I) on 25 deg (tan 25 = 0.466 > mu_s), h = 1.3 d: on walls at rest the layer slides
-    # as a plug (measured: bottom rows 0.347 m/s, top 0.350 at t_b = 4); on a no-slip floor
-    # it shears (0.129 against 0.195)
-    bottom, top, wall_speed = layer(wall_velocity)
-    assert top > 0.1
+    # as a plug; on a no-slip floor it shears, its bottom slower than its top.  The ratio
+    # swings within one run (0.35 to 1.0 over t_b = 3 to 4) and from run to run under a
+    # nudge of Cs, so it is averaged over t_b = 3-4 and over three runs
+    # (docs/validation.md section 7)
+    runs = [layer(wall_velocity, cs) for cs in ensemble_cs(20.0)]
+    ratio = float(np.mean([b / t for b, t, _ in runs]))
+    assert min(t for _, t, _ in runs) > 0.1
     if wall_velocity == "rest":
-        assert bottom / top > 0.95
+        assert ratio > 0.95, ratio
     else:
-        assert bottom / top < 0.8
-    assert wall_speed == 0.0        # the walls are at rest between the steps' shear terms
+        assert ratio < 0.8, ratio
+    # the walls are at rest between the steps' shear terms
+    assert all(w == 0.0 for _, _, w in runs)

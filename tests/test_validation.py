@@ -14,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import ensemble_cs, run_all
 from test_cli import ROOT, psph
 
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
@@ -75,25 +76,36 @@ def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp
     # (L - L0)/L0 lies in the plane-strain band 0.65-1.25 and in Lube et al.'s narrow-channel
     # 1.2-1.8 a = 0.6-0.9; the flow stops (Lajeunesse et al. 2005: by about t_b = 3-4;
     # here E_k below 1e-2 of its peak by t_b = 6), and hardly a grain is left outside the
-    # deposit.  Measured: 0.864, H/H0 0.98, E_k/peak 4.7e-3 at t_b = 6, 0.33 % outside.
+    # deposit.  The late E_k is a few grains' avalanche and scatters tenfold (8e-4 to 1.1e-2)
+    # under a nudge of Cs, the runout by +-0.07: the median of three runs is tested.
     import h5py
     from psph.diagnostics import connected_deposit
     from psph.io import complete_snapshots, read_diagnostics
-    path = tmp_path / "default.h5"
-    r = psph("--quiet", "--set", "sph.d=2.5e-3", "--set", "output.snapshot_every_tb=6.0",
-             "--output", str(path))
-    assert r.returncode == 0, r.stderr
-    with h5py.File(path, "r") as f:
-        rec = read_diagnostics(f)
-        last = f["snapshots"][complete_snapshots(f)[-1]]
-        x = last["x"][:][last["kind"][:] == 0]
-        assert "mu_i" in f.attrs["config"]
     d, L0, H0 = 2.5e-3, 0.1, 0.05
-    keep = connected_deposit(x, d)
-    runout = (x[keep, 0].max() + 0.5 * d - L0) / L0
-    height = (x[keep, 1][x[keep, 0] - 0.5 * d < 0.025 * L0].max() + 0.5 * d) / H0
-    assert 0.65 <= runout <= 1.25 and 0.6 <= runout <= 0.9, runout
-    assert height > 0.95, height
-    assert rec["tb"][-1] == pytest.approx(6.0, abs=0.01)
-    assert rec["Ek"][-1] < 1e-2 * rec["Ek"].max()
-    assert np.count_nonzero(~keep) < 0.01 * len(x)
+    cmds, paths = [], []
+    for k, cs in enumerate(ensemble_cs(60.0)):
+        paths.append(tmp_path / f"default{k}.h5")
+        cmds.append([sys.executable, "-m", "psph", "--quiet", "--set", f"sph.d={d}",
+                     "--set", f"sph.cs={cs!r}", "--set", "output.snapshot_every_tb=6.0",
+                     "--output", str(paths[-1])])
+    res = run_all(cmds, cwd=ROOT)
+    runout, height, ek, outside = [], [], [], []
+    for r, path in zip(res, paths):
+        assert r.returncode == 0, r.stderr
+        with h5py.File(path, "r") as f:
+            rec = read_diagnostics(f)
+            last = f["snapshots"][complete_snapshots(f)[-1]]
+            x = last["x"][:][last["kind"][:] == 0]
+            assert "mu_i" in f.attrs["config"]
+        assert rec["tb"][-1] == pytest.approx(6.0, abs=0.01)
+        keep = connected_deposit(x, d)
+        runout.append((x[keep, 0].max() + 0.5 * d - L0) / L0)
+        height.append((x[keep, 1][x[keep, 0] - 0.5 * d < 0.025 * L0].max() + 0.5 * d) / H0)
+        ek.append(rec["Ek"][-1] / rec["Ek"].max())
+        outside.append(np.count_nonzero(~keep) / len(x))
+    med = {k: float(np.median(v)) for k, v in
+           {"runout": runout, "height": height, "ek": ek, "outside": outside}.items()}
+    assert 0.65 <= med["runout"] <= 1.25 and 0.6 <= med["runout"] <= 0.9, med
+    assert med["height"] > 0.95, med
+    assert med["ek"] < 1e-2, med
+    assert med["outside"] < 0.01, med

@@ -70,8 +70,9 @@ def fail(source: str, key: str, value, why: str) -> None:
 
 class StressModel(Component):
     """A stress model: the pressure (5) of every particle and the deviator s of the granular
-    ones, each step.  ``stress(sim)`` is its pass; ``holds_shear`` says whether it can hold a
-    static shear stress (and so an anisotropic initial state, ``material.k0``)."""
+    ones, each step: :meth:`volumes_and_pressures`, then :meth:`deviator`.  ``holds_shear``
+    says whether it can hold a static shear stress (and so an anisotropic initial state,
+    ``material.k0``)."""
 
     fields = ("s",)
     holds_shear = False
@@ -87,13 +88,10 @@ class StressModel(Component):
                                   parts.p)
 
     def deviator(self, sim) -> None:
-        """New deviator of every granular particle held, from the previous one in ``s``."""
+        """New deviator of every granular particle held, from the previous one in ``s`` and
+        the velocity gradient of this step in ``grad`` (a local update, no sweep over the
+        lists); :meth:`volumes_and_pressures` has been called this step."""
         raise NotImplementedError
-
-    def stress(self, sim) -> None:
-        """The model's pass: volumes and pressures, then the deviator."""
-        self.volumes_and_pressures(sim.parts)
-        self.deviator(sim)
 
     def wave_speed(self) -> float:
         """The sound speed Cs of (5)."""

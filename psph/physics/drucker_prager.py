@@ -11,7 +11,6 @@ import numba as nb
 
 from ..fields import NO_FIELD
 from ..keys import Key, angle0
-from ..operators import velocity_gradient
 from . import elastic, eos
 from . import yield_surface as ys
 from .component import StressModel, fail
@@ -65,13 +64,13 @@ def plastic_return(sxx, syy, sxy, p, alpha, kc, eta, n_i1, alpha_psi, g, b):
 
 
 @nb.njit(cache=True)
-def deviator_pass(n, kind, x, v, vol, minv, p, s, ed, offsets, nbr, fw, dt, prm):
+def deviator_pass(n, kind, grad, p, s, ed, dt, prm):
     """Elastic trial over ``dt`` and the plastic return for every granular particle held;
     where the material dilates, e_d and P rise (``ed`` is untouched at psi = 0)."""
     for i in range(n):
         if kind[i] != 0:
             continue
-        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
+        lxx, lxy, lyx, lyy = grad[i, 0], grad[i, 1], grad[i, 2], grad[i, 3]
         sxx, syy, sxy = elastic.elastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx,
                                                  lyy, prm.g, dt)
         sxx, syy, sxy, dil = plastic_return(sxx, syy, sxy, p[i], prm.alpha, prm.kc, prm.eta,
@@ -125,7 +124,6 @@ class DruckerPrager(StressModel):
             super().volumes_and_pressures(parts)
 
     def deviator(self, sim) -> None:
-        p, nl = sim.parts, sim.nlist
+        p = sim.parts
         ed = p.ed if self.dilatant else NO_FIELD
-        deviator_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, p.p, p.s, ed, nl.offsets, nl.nbr,
-                      nl.fw, sim.dt, self.prm)
+        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, ed, sim.dt, self.prm)

@@ -11,7 +11,6 @@ from typing import NamedTuple
 import numba as nb
 
 from ..keys import Key, nonneg, positive
-from ..operators import velocity_gradient
 from . import yield_surface as ys
 from .component import StressModel
 
@@ -112,13 +111,13 @@ def hypoplastic_deviator(sxx, syy, sxy, exx, eyy, exy, p, c0, eta, form, lam_max
 
 
 @nb.njit(cache=True)
-def deviator_pass(n, kind, x, v, vol, minv, p, s, offsets, nbr, fw, prm):
+def deviator_pass(n, kind, grad, p, s, prm):
     """(17): s_i from (4) with P_i and the strain rate of :func:`velocity_gradient`, then the
     relaxation (7), for every granular particle held; ``s`` holds the previous step's."""
     for i in range(n):
         if kind[i] != 0:
             continue
-        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
+        lxx, lxy, lyx, lyy = grad[i, 0], grad[i, 1], grad[i, 2], grad[i, 3]
         sxx, syy, sxy = hypoplastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lyy,
                                              0.5 * (lxy + lyx), p[i], prm.c0, prm.eta,
                                              prm.form, prm.lam_max)
@@ -150,6 +149,5 @@ class Stationary(StressModel):
                       ys.n_invariant(cfg))
 
     def deviator(self, sim) -> None:
-        p, nl = sim.parts, sim.nlist
-        deviator_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, p.p, p.s, nl.offsets, nl.nbr,
-                      nl.fw, self.prm)
+        p = sim.parts
+        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, self.prm)

@@ -6,7 +6,6 @@ from typing import NamedTuple
 
 import numba as nb
 
-from ..operators import velocity_gradient
 from . import elastic
 from . import yield_surface as ys
 from .component import StressModel
@@ -45,12 +44,12 @@ def maxwell_deviator(sxx, syy, sxy, lxx, lxy, lyx, lyy, p, c0, eta, g, dt):
 
 
 @nb.njit(cache=True)
-def deviator_pass(n, kind, x, v, vol, minv, p, s, offsets, nbr, fw, dt, prm):
+def deviator_pass(n, kind, grad, p, s, dt, prm):
     """s_i of :func:`maxwell_deviator` over ``dt``, then (7), for every granular particle."""
     for i in range(n):
         if kind[i] != 0:
             continue
-        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
+        lxx, lxy, lyx, lyy = grad[i, 0], grad[i, 1], grad[i, 2], grad[i, 3]
         sxx, syy, sxy = maxwell_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx, lyy, p[i],
                                          prm.c0, prm.eta, prm.g, dt)
         sxx, syy, sxy = ys.relax(sxx, syy, sxy, p[i], prm.alpha, prm.kc, prm.eta, prm.n_i1)
@@ -81,6 +80,5 @@ class Maxwell(StressModel):
         return elastic.wave_speed(self.cfg)
 
     def deviator(self, sim) -> None:
-        p, nl = sim.parts, sim.nlist
-        deviator_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, p.p, p.s, nl.offsets, nl.nbr,
-                      nl.fw, sim.dt, self.prm)
+        p = sim.parts
+        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, sim.dt, self.prm)

@@ -14,7 +14,6 @@ import numpy as np
 
 from ..fields import NO_FIELD
 from ..keys import Key, positive
-from ..operators import velocity_gradient
 from . import elastic
 from .component import StressModel, fail
 
@@ -77,7 +76,7 @@ def cap(sxx, syy, sxy, p, gdot, mu_s, mu_2, i0, grain_d, rho_s):
 
 
 @nb.njit(cache=True)
-def deviator_pass(n, kind, x, v, vol, minv, p, s, offsets, nbr, fw, dt, prm, mat):
+def deviator_pass(n, kind, grad, p, s, dt, prm, mat):
     """Elastic trial over ``dt`` and the mu(I) cap for every granular particle held, with
     the friction of its material ``mat[i]`` (a zero-length ``mat``: the scene's for all)."""
     own = len(mat) > 0
@@ -85,7 +84,7 @@ def deviator_pass(n, kind, x, v, vol, minv, p, s, offsets, nbr, fw, dt, prm, mat
         if kind[i] != 0:
             continue
         k = int(mat[i]) if own else 0
-        lxx, lxy, lyx, lyy = velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw)
+        lxx, lxy, lyx, lyy = grad[i, 0], grad[i, 1], grad[i, 2], grad[i, 3]
         sxx, syy, sxy = elastic.elastic_deviator(s[i, 0], s[i, 1], s[i, 2], lxx, lxy, lyx,
                                                  lyy, prm.g, dt)
         gdot = shear_rate(lxx, lxy, lyx, lyy)
@@ -131,6 +130,6 @@ class MuI(StressModel):
         return elastic.wave_speed(self.cfg)
 
     def deviator(self, sim) -> None:
-        p, nl = sim.parts, sim.nlist
-        deviator_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, p.p, p.s, nl.offsets, nl.nbr,
-                      nl.fw, sim.dt, self.prm, p.mat if self._own else NO_FIELD)
+        p = sim.parts
+        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, sim.dt, self.prm,
+                      p.mat if self._own else NO_FIELD)

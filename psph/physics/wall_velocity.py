@@ -40,6 +40,9 @@ class Rest(Component):
     KEYS = KEYS
     uses = tuple(KEYS)
     needs_boundary_w = False
+    #: whether the shear terms see other boundary velocities than the continuity equation
+    #: (then the velocity gradient cannot be summed in the pair pass)
+    sets_velocity = False
 
     @classmethod
     def accepts(cls, cfg) -> bool:
@@ -57,6 +60,7 @@ class NoSlip(Rest):
 
     name = "no-slip walls"
     needs_boundary_w = True
+    sets_velocity = True
 
     @classmethod
     def accepts(cls, cfg) -> bool:
