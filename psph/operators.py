@@ -24,6 +24,7 @@ import math
 from typing import NamedTuple
 
 import numba as nb
+import numpy as np
 
 from .kernels import GradientKernel, dw, fw_f_q2, w_f, w_f_q2
 
@@ -287,7 +288,6 @@ def pair_force(f, dx, dy, dvx, dvy, txx, tyy, txy, mxx, myy, mxy, corr, rsum, eh
     return fx, fy, q, cgx, cgy
 
 
-@nb.njit(cache=True)
 def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, mp, acc):
     """Momentum (18) as resolved: du_i/dt = sum_j S_j (sigma_i + sigma_j)/rho_i . G_ij
     - sum_j m_j Pi_ij G_ij + g, with G_ij = grad W_ij, or (M_i^-1 + M_j^-1)/2 grad W_ij
@@ -297,13 +297,37 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
     approach (u_ij.x_ij < 0).  Written for owned granular particles; others get zero.
     ``mp`` is the :class:`Momentum` record.  Over the full rows of the owned particles:
     the wall-force diagnostics (which select a wall's entries of the granular rows) and the
-    tests; the step uses :func:`momentum`, which gives the same bits.
+    tests; the step visits each pair once (:func:`momentum`), to the same bits.
+    """
+    rows = np.arange(n_owned, dtype=np.int64)
+    momentum(n_owned, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, rows,
+             offsets, mp, np.zeros((n_owned, 4)), acc, False)
+
+
+@nb.njit(cache=True)
+def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, order, start,
+             mp, sums, acc, once=True):
+    """:func:`acceleration` with each pair visited once.
+
+    The rows of all ``n`` particles held are taken in ``order`` (ascending global id), each
+    from entry ``start[i]`` (its first neighbour of a higher id) on; a pair's terms
+    (:func:`pair_force`) are computed once, with the lower id as i, and added to i and, with
+    the opposite sign and the other's S and m, to j, through the partial sums ``sums``
+    (n, 4).  A particle thus receives its terms in ascending neighbour id, from the lower
+    ids' rows and then its own: the order and the bits of its full row, so the result does
+    not depend on the decomposition.  Sums of ghosts and boundary particles are formed and
+    dropped; a boundary row passes terms to its granular neighbours only.  With ``once``
+    False: the rows ``order`` whole (``start`` = ``offsets``), nothing passed on.
     """
     corr = mp.corr
     eh2 = mp.eps_visc * mp.h * mp.h
     acs_h = mp.alpha_visc * mp.cs * mp.h
-    for i in range(n_owned):
-        if kind[i] != 0:
+    for i in range(n):
+        for c in range(4):
+            sums[i, c] = 0.0
+    for r in range(len(order)):
+        i = order[r]
+        if kind[i] != 0 and not once:
             acc[i, 0] = 0.0
             acc[i, 1] = 0.0
             continue
@@ -318,90 +342,15 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
         miyy = minv[i, 1]
         mixy = minv[i, 2]
         rhoi = rho[i]
-        ax = 0.0
-        ay = 0.0
-        vx = 0.0
-        vy = 0.0
-        for k in range(offsets[i], offsets[i + 1]):
-            f = fw[k]
-            if f == 0.0:
-                continue
-            j = nbr[k]
-            fx, fy, q, cgx, cgy = pair_force(
-                f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
-                sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2],
-                mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2], corr, rhoi + rho[j],
-                eh2, acs_h)
-            ax += vol[j] * fx
-            ay += vol[j] * fy
-            if q != 0.0:
-                vx += (m[j] * q) * cgx
-                vy += (m[j] * q) * cgy
-        acc[i, 0] = ax / rho[i] + vx + mp.grav_x
-        acc[i, 1] = ay / rho[i] + vy + mp.grav
-
-
-@nb.njit(cache=True)
-def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, order, start,
-             mp, sums, acc):
-    """:func:`acceleration` with each pair visited once.
-
-    The rows of all ``n`` particles held are taken in ``order`` (ascending global id), each
-    from entry ``start[i]`` (its first neighbour of a higher id) on; a pair's terms
-    (:func:`pair_force`) are computed once, with the lower id as i, and added to i and, with
-    the opposite sign and the other's S and m, to j, through the partial sums ``sums``
-    (n, 4).  A particle thus receives its terms in ascending neighbour id, from the lower
-    ids' rows and then its own: the order and the bits of its full row, so the result does
-    not depend on the decomposition.  Sums of ghosts and boundary particles are formed and
-    dropped; a boundary row passes terms to its granular neighbours only.
-    """
-    corr = mp.corr
-    eh2 = mp.eps_visc * mp.h * mp.h
-    acs_h = mp.alpha_visc * mp.cs * mp.h
-    for i in range(n):
-        for c in range(4):
-            sums[i, c] = 0.0
-    for r in range(n):
-        i = order[r]
-        xi = x[i, 0]
-        yi = x[i, 1]
-        vxi = v[i, 0]
-        vyi = v[i, 1]
-        sixx = s[i, 0] - p[i]
-        siyy = s[i, 1] - p[i]
-        sixy = s[i, 2]
-        mixx = minv[i, 0]
-        miyy = minv[i, 1]
-        mixy = minv[i, 2]
-        rhoi = rho[i]
-        if kind[i] != 0:
-            for k in range(start[i], offsets[i + 1]):
-                j = nbr[k]
-                f = fw[k]
-                if f == 0.0 or kind[j] != 0:
-                    continue
-                fx, fy, q, cgx, cgy = pair_force(
-                    f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
-                    sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2],
-                    mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2], corr,
-                    rhoi + rho[j], eh2, acs_h)
-                sums[j, 0] -= vol[i] * fx
-                sums[j, 1] -= vol[i] * fy
-                sums[j, 2] -= (m[i] * q) * cgx
-                sums[j, 3] -= (m[i] * q) * cgy
-            if i < n_owned:
-                acc[i, 0] = 0.0
-                acc[i, 1] = 0.0
-            continue
         ax = sums[i, 0]
         ay = sums[i, 1]
         vx = sums[i, 2]
         vy = sums[i, 3]
         for k in range(start[i], offsets[i + 1]):
             f = fw[k]
-            if f == 0.0:
-                continue
             j = nbr[k]
+            if f == 0.0 or (kind[i] != 0 and kind[j] != 0):
+                continue
             fx, fy, q, cgx, cgy = pair_force(
                 f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
                 sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2],
@@ -409,16 +358,22 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
                 eh2, acs_h)
             ax += vol[j] * fx
             ay += vol[j] * fy
-            sums[j, 0] -= vol[i] * fx
-            sums[j, 1] -= vol[i] * fy
             if q != 0.0:
                 vx += (m[j] * q) * cgx
                 vy += (m[j] * q) * cgy
-                sums[j, 2] -= (m[i] * q) * cgx
-                sums[j, 3] -= (m[i] * q) * cgy
+            if once:
+                sums[j, 0] -= vol[i] * fx
+                sums[j, 1] -= vol[i] * fy
+                if q != 0.0:
+                    sums[j, 2] -= (m[i] * q) * cgx
+                    sums[j, 3] -= (m[i] * q) * cgy
         if i < n_owned:
-            acc[i, 0] = ax / rho[i] + vx + mp.grav_x
-            acc[i, 1] = ay / rho[i] + vy + mp.grav
+            if kind[i] == 0:
+                acc[i, 0] = ax / rhoi + vx + mp.grav_x
+                acc[i, 1] = ay / rhoi + vy + mp.grav
+            else:
+                acc[i, 0] = 0.0
+                acc[i, 1] = 0.0
 
 
 @nb.njit(cache=True)
