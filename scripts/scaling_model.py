@@ -1,7 +1,7 @@
 """The cost model of one step on vertical strips (docs/scaling.md): its predictions of strong and
 weak scaling, and where strips stop paying.
 
-Usage: .venv/bin/python scripts/scaling_model.py [--t-owned 1.78e-7] [--ghost-cost 0.55]
+Usage: .venv/bin/python scripts/scaling_model.py [--t-owned 1.21e-7] [--ghost-cost 0.55]
            [--latency 5e-6] [--bandwidth 4.5e9] [--reduce 3.5e-6] [--aspect 4]
 
 A rank owning n = N/P particles of a deposit L_x long and H = L_x/aspect high (hexagonal
@@ -46,7 +46,7 @@ def step_time(n_total, p, a, aspect=None):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--t-owned", type=float, default=1.78e-7)
+    ap.add_argument("--t-owned", type=float, default=1.21e-7)
     ap.add_argument("--ghost-cost", type=float, default=0.55)
     ap.add_argument("--latency", type=float, default=5e-6)
     ap.add_argument("--bandwidth", type=float, default=4.5e9)
