@@ -8,8 +8,8 @@ and ghost):
    gradient kernel and, where needed, w[k] = W_f(r_ij) (0 beyond h), computed once per step,
    with the density: summation ((15) resolved) or the continuity equation (1);
 2. :func:`correction` - the inverse moment matrix M_i^-1 of the gradient kernel;
-3. the velocity gradient (12) of every granular particle: fused into :func:`pair_pass` and
-   finished by :func:`correct_gradient`, or :func:`gradient_pass`; then the stress model's
+3. the velocity gradient (12) of every granular particle: fused into :func:`pair_pass`
+   (with M_i^-1), or :func:`gradient_pass`; then the stress model's
    local update from it, and the wall stress;
 4. :func:`acceleration` - momentum (18) as resolved, Monaghan viscosity, gravity, for the
    owned granular particles only.
@@ -63,7 +63,7 @@ def pair_pass(n, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, fw, rho
     granular row also gets the sums of (12) before M_i^-1, sum_j S_j u_ji (x) grad W_ij, in
     ``grad`` (the terms and their order of :func:`velocity_gradient`, so the result is the
     same to the bit); with ``corr`` too, every row's M_i^-1 of :func:`correction` (the same
-    sums) into ``minv``, and the granular rows' sums times it (:func:`correct_gradient`).
+    sums) into ``minv``, and the granular rows' sums times it, L = R M_i^-1.
     """
     h = kp.h
     cf = kp.cf
@@ -243,23 +243,6 @@ def gradient_pass(n, kind, x, v, vol, minv, offsets, nbr, fw, grad):
         grad[i, 1] = lxy
         grad[i, 2] = lyx
         grad[i, 3] = lyy
-
-
-@nb.njit(cache=True)
-def correct_gradient(n, kind, minv, grad):
-    """The sums of :func:`pair_pass` times M_i^-1 (symmetric), for every granular particle
-    held: L = R M_i^-1, as :func:`velocity_gradient` finishes them."""
-    for i in range(n):
-        if kind[i] != 0:
-            continue
-        rxx = grad[i, 0]
-        rxy = grad[i, 1]
-        ryx = grad[i, 2]
-        ryy = grad[i, 3]
-        grad[i, 0] = minv[i, 0] * rxx + minv[i, 2] * rxy
-        grad[i, 1] = minv[i, 2] * rxx + minv[i, 1] * rxy
-        grad[i, 2] = minv[i, 0] * ryx + minv[i, 2] * ryy
-        grad[i, 3] = minv[i, 2] * ryx + minv[i, 1] * ryy
 
 
 @nb.njit(cache=True, inline="always")

@@ -205,17 +205,16 @@ def test_each_pair_once_gives_the_full_rows_to_the_bit(corr):
 
 @pytest.mark.parametrize("corr", [False, True])
 def test_the_gradient_summed_in_the_pair_pass_is_the_gradient_pass_to_the_bit(corr):
-    x, v, m, rho, p, s, kind, minv, nl, h, fused = _shuffled_state(4, corr)
+    # the velocity gradient (and, with the correction, M^-1) taken in the pair pass: the
+    # same bits as the correction's and the gradient's own sweeps over the full rows
+    x, v, m, rho, p, s, kind, minv, nl, h, fused = _shuffled_state(4, corr, fuse_corr=corr)
     n = len(x)
     if corr:
-        ops.correct_gradient(n, kind, minv, fused)
+        own_minv = np.zeros((n, 3))
+        ops.correction(n, x, m, rho, nl.offsets, nl.nbr, nl.fw, True, own_minv)
+        assert np.array_equal(minv, own_minv)
     own = np.zeros((n, 4))
     ops.gradient_pass(n, kind, x, v, m / rho, minv, nl.offsets, nl.nbr, nl.fw, own)
     g = kind == 0
     assert np.array_equal(fused[g], own[g])
     assert np.abs(own[g]).max() > 0.01
-    # the moment matrix and the corrected gradient taken in the pair pass itself: the same
-    _, _, _, _, _, _, _, minv2, _, _, fused2 = _shuffled_state(4, corr, fuse_corr=True)
-    if corr:
-        assert np.array_equal(minv2, minv)
-        assert np.array_equal(fused2[g], own[g])
