@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import tomllib
 
 import h5py
@@ -81,10 +80,7 @@ def main() -> int:
     ap.add_argument("--window", type=float, default=0.02, help="m")
     ap.add_argument("--ranks", type=int, default=2)
     args = ap.parse_args()
-    path = args.run
-    if path is None:
-        path = runs.run_psph(os.path.join(tempfile.mkdtemp(), "barrier_impact.h5"), [],
-                             scene=os.path.join(ROOT, "run", "barrier_impact.toml"), ranks=args.ranks)
+    path = runs.shipped_run(args.run, "barrier_impact", args.ranks)
     r = analyse(path, args.barrier, args.window)
     print(f"peak force on {args.barrier!r}: {r['peak_N_per_m']:.2f} N/m at t_b {r['peak_tb']:.2f} "
           f"(averaged over 0.1 t_b: {r['peak_smooth_N_per_m']:.2f} N/m at t_b "

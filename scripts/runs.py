@@ -1,6 +1,7 @@
 """Helpers for the validation and sweep scripts: run psph in subprocesses, read results."""
 import os
 import subprocess
+import tempfile
 import tomllib
 from concurrent.futures import ThreadPoolExecutor
 
@@ -25,6 +26,15 @@ def parse_sweep_args(ap):
     args = ap.parse_args()
     os.makedirs(args.outdir, exist_ok=True)
     return args
+
+
+def shipped_run(path, name, ranks):
+    """``path`` if given (a run file to read), else a fresh run of ``run/NAME.toml`` on
+    ``ranks`` ranks into a scratch folder; return the run file's path."""
+    if path is not None:
+        return path
+    return run_psph(os.path.join(tempfile.mkdtemp(), f"{name}.h5"), [],
+                    scene=os.path.join(ROOT, "run", f"{name}.toml"), ranks=ranks)
 
 
 def run_psph(path, overrides, scene=None, ranks=1, reuse=False):

@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import tomllib
 
 import h5py
@@ -88,10 +87,7 @@ def main() -> int:
     ap.add_argument("run", nargs="?")
     ap.add_argument("--ranks", type=int, default=2)
     args = ap.parse_args()
-    path = args.run
-    if path is None:
-        path = runs.run_psph(os.path.join(tempfile.mkdtemp(), "slope_failure.h5"), [],
-                             scene=os.path.join(ROOT, "run", "slope_failure.toml"), ranks=args.ranks)
+    path = runs.shipped_run(args.run, "slope_failure", args.ranks)
     print("| body | grains | face angle at start (deg) | at the end (deg) | largest displacement (d) "
           "| crest displacement (d) | fastest grain at the end (m/s) | t_b |")
     print("|---|---|---|---|---|---|---|---|")

@@ -15,6 +15,21 @@ def small_cfg():
     return make
 
 
+def settled_wall_forces(sim, diag, names, tb_from=3.0, tb_to=4.5, every=250):
+    """The recorded force per unit width on each wall of ``names``, one row a record, taken
+    every ``every`` steps once the start-up oscillation has settled (t_b in (tb_from,
+    tb_to]); a dict of (records, 2) arrays."""
+    out = {name: [] for name in names}
+    while sim.tb < tb_to:
+        for _ in range(every):
+            sim.step()
+        if sim.tb > tb_from:
+            rec = diag.record()
+            for name in names:
+                out[name].append(rec[f"force/{name}"])
+    return {name: np.array(v) for name, v in out.items()}
+
+
 def serial_dist():
     """A one-rank Distributor on COMM_SELF (works inside mpirun too)."""
     from mpi4py import MPI

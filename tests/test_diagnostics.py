@@ -10,7 +10,7 @@ from psph.driver import initial_share, run
 from psph.integrator import Simulation
 from psph.io import read_diagnostics
 
-from conftest import serial_dist
+from conftest import serial_dist, settled_wall_forces
 
 BOX = ['scene.walls=["left", "right", "floor"]', 'material.model="hypoplastic"',
        'material.deviator="maxwell"']
@@ -64,16 +64,8 @@ def test_a_column_at_rest_in_a_box_weighs_on_the_floor():
     diag = Diagnostics(sim)
     g = sim.parts.owned("kind") == 0
     weight = float(sim.parts.owned("m")[g].sum()) * cfg.scene.g
-    floor, left, right = [], [], []
-    while sim.tb < 4.5:
-        for _ in range(250):
-            sim.step()
-        if sim.tb > 3.0:
-            rec = diag.record()
-            floor.append(rec["force/floor"])
-            left.append(rec["force/left"])
-            right.append(rec["force/right"])
-    floor, left, right = map(np.array, (floor, left, right))
+    f = settled_wall_forces(sim, diag, ("floor", "left", "right"))
+    floor, left, right = f["floor"], f["left"], f["right"]
     assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
     assert np.abs(-floor[:, 1] / weight - 1.0).max() < 0.02
     assert np.all(left[:, 0] < 0) and np.all(right[:, 0] > 0)     # pushed outwards

@@ -13,7 +13,7 @@ from psph.diagnostics import Diagnostics, outside_level
 from psph.driver import initial_share
 from psph.integrator import Simulation
 
-from conftest import serial_dist
+from conftest import serial_dist, settled_wall_forces
 from test_cli import MPIRUN, ROOT, psph
 
 D = 2.5e-3
@@ -304,16 +304,8 @@ def test_a_column_at_rest_between_a_wall_and_a_named_boundary_balances():
     diag = Diagnostics(sim)
     p = sim.parts
     weight = float(p.owned("m")[p.owned("kind") == 0].sum()) * cfg.scene.g
-    floor, left, side = [], [], []
-    while sim.tb < 4.5:
-        for _ in range(250):
-            sim.step()
-        if sim.tb > 3.0:
-            rec = diag.record()
-            floor.append(rec["force/floor"])
-            left.append(rec["force/left"])
-            side.append(rec["force/side"])
-    floor, left, side = map(np.array, (floor, left, side))
+    f = settled_wall_forces(sim, diag, ("floor", "left", "side"))
+    floor, left, side = f["floor"], f["left"], f["side"]
     assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
     assert np.all(left[:, 0] < 0) and np.all(side[:, 0] > 0.05 * weight)   # pushed outwards
     np.testing.assert_allclose(left[:, 0], -side[:, 0], rtol=0.01)
