@@ -183,7 +183,9 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
                   diagnostics=diag_layout(cfg)) if output_path else None)
     if append:
         out.f.attrs["config"] = cfg.to_toml()
-        out.truncate_after(sim.step_count)
+        for name in out.truncate_after(sim.step_count):
+            say(f"psph: snapshot {name} of {output_path} was left unreadable by a kill; "
+                "it stays in the file and every reader skips it")
     snap_every = cfg.output.snapshot_every_tb
     tb_end, max_steps = cfg.time.tb_end, cfg.time.max_steps
     steps0 = sim.step_count

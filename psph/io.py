@@ -10,8 +10,9 @@ Layout (the public contract, docs/output.md):
   attribute ``records`` counts the records written whole (read them with
   :func:`read_diagnostics`).
 
-The file is flushed after each snapshot so a killed run keeps every completed snapshot, and
-after each diagnostics append, whose records count only once ``records`` says so: a run
+Each snapshot is written as an anonymous group, flushed, marked ``complete`` and only then
+linked into ``/snapshots`` and flushed again, so a killed run keeps every completed snapshot
+and leaves no half one. The file is flushed after each diagnostics append, whose records count only once ``records`` says so: a run
 killed while appending can leave the datasets of unequal length, never a half record read.
 """
 from __future__ import annotations
@@ -105,8 +106,12 @@ class Output:
         n = p.n_owned
         off = dist.exscan(n)
         total = dist.allsum_int(n)
-        name = f"{len(self.f['snapshots']):06d}"
-        g = self.f.create_group(f"snapshots/{name}")
+        snaps = self.f["snapshots"]
+        name = f"{next_snapshot_number(snaps):06d}"
+        # built as an anonymous group and linked into /snapshots only once written and
+        # flushed: a run killed before the link leaves no trace, and the link never reaches
+        # the disk ahead of the group it points to
+        g = self.f.create_group(None)
         g.attrs["time"] = sim.t
         g.attrs["tb"] = sim.tb
         g.attrs["step"] = sim.step_count
@@ -124,26 +129,43 @@ class Output:
                 data = np.full(n, dist.rank, np.int32) if key == "rank" else getattr(p, key)[:n]
                 ds[off:off + n] = data
         self.f.flush()
-        # only now is the snapshot marked whole: a run killed while writing it leaves a
-        # group without the mark, which readers skip
+        # only now is the snapshot marked whole (files of older versions, written in place,
+        # can hold a group without the mark, which readers skip)
         g.attrs["complete"] = True
+        self.f.flush()
+        snaps[name] = g
         self.f.flush()
         if dist.rank == 0:
             write_xdmf(self.path, self.f)
         return name
 
-    def truncate_after(self, step: int) -> None:
-        """Drop snapshots and diagnostics later than ``step`` (before a restart from it)."""
+    def truncate_after(self, step: int) -> list[str]:
+        """Drop snapshots and diagnostics later than ``step`` (before a restart from it).
+
+        Returns the names of snapshot groups that a kill left unable to be opened or unlinked:
+        they stay in the file, skipped by every reader, and the new snapshots are numbered
+        after them."""
         snaps = self.f["snapshots"]
+        unreadable = []
         for name in sorted(snaps):
-            if snaps[name].attrs["step"] > step or not is_complete(snaps[name]):
-                del snaps[name]
+            g = open_snapshot(snaps, name)
+            if g is None:
+                unreadable.append(name)    # HDF5 can neither open nor unlink it: kept, skipped
+            elif g.attrs["step"] > step or not is_complete(g):
+                try:
+                    del snaps[name]
+                except (KeyError, ValueError, OSError):
+                    # a header whose link count a kill left unwritten cannot be unlinked:
+                    # unmarked, it is skipped like a half-written one
+                    g.attrs["complete"] = False
+                    unreadable.append(name)
         g = self.f["diagnostics"]
         keep = int(np.searchsorted(read_diagnostics(self.f)["step"], step, side="right"))
         for name in self.diag:
             g[name].resize(keep, axis=0)
         g.attrs["records"] = keep
         self.f.flush()
+        return unreadable
 
     def append_diagnostics(self, recs: dict) -> None:
         """Append records (arrays of equal length, identical on every rank)."""
@@ -246,9 +268,32 @@ def is_complete(group) -> bool:
     return bool(group.attrs.get("complete", False))
 
 
+def open_snapshot(snaps, name: str):
+    """The snapshot group ``name`` of the group ``snaps``, or None where it cannot be opened.
+
+    A kill can leave a link whose object header never reached the disk; HDF5 then raises
+    on opening it (``KeyError``, ``ValueError`` or ``OSError`` by version)."""
+    try:
+        return snaps[name]
+    except (KeyError, ValueError, OSError):
+        return None
+
+
 def complete_snapshots(f) -> list[str]:
-    """Sorted names of the complete snapshots of an open file."""
-    return [n for n in sorted(f["snapshots"]) if is_complete(f["snapshots"][n])]
+    """Sorted names of the complete snapshots of an open file (those that open and carry the
+    ``complete`` mark)."""
+    snaps = f["snapshots"]
+    out = []
+    for name in sorted(snaps):
+        g = open_snapshot(snaps, name)
+        if g is not None and is_complete(g):
+            out.append(name)
+    return out
+
+
+def next_snapshot_number(snaps) -> int:
+    """The number of the next snapshot: one past the highest name in use, readable or not."""
+    return max((int(n) for n in snaps if n.isdigit()), default=-1) + 1
 
 
 def read_snapshot(path: str, index: int | None = None):

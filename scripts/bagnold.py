@@ -26,6 +26,7 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 from psph.config import load  # noqa: E402
 from psph.decomposition import Distributor  # noqa: E402
 from psph.driver import run  # noqa: E402
+from psph.io import complete_snapshots  # noqa: E402
 
 
 def bagnold(y, depth, theta_deg, mu_s, mu_2, i0, grain_d, rho0, rho_s, g):
@@ -64,7 +65,7 @@ def main() -> None:
     print(f"theta {a.theta} deg: analytic depth-averaged speed {0.6 * u_top:.4g} m/s, "
           f"surface {u_top:.4g} m/s")
     with h5py.File(path, "r") as f:
-        for name in sorted(f["snapshots"]):
+        for name in complete_snapshots(f):
             g = f["snapshots"][name]
             gran = g["kind"][:] == 0
             x, v = g["x"][:][gran], g["v"][:][gran]

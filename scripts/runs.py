@@ -9,7 +9,7 @@ import h5py
 import numpy as np
 
 from psph.diagnostics import deposit_extent
-from psph.io import read_diagnostics
+from psph.io import complete_snapshots, read_diagnostics
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PY = os.path.join(ROOT, ".venv", "bin", "python")
@@ -71,7 +71,7 @@ def results(path):
         out["wall_s"] = float(f.attrs["wall_s"])
         out["steps"] = int(f.attrs["steps"])
         out["wall_hits"] = int(f.attrs.get("wall_hits", -1))
-        g = f["snapshots"][sorted(f["snapshots"])[-1]]
+        g = f["snapshots"][complete_snapshots(f)[-1]]
         out["n"] = int(g["id"].shape[0])
         out["config"] = f.attrs["config"]
         if "deposit_front" in f.attrs:

@@ -75,6 +75,55 @@ def test_restart_in_place_is_bitwise(serial_run, tmp_path):
     assert_same_run(serial_run, copy)
 
 
+def break_header(path, name):
+    """Zero the object header of snapshot ``name``: the state a kill leaves when a link
+    reaches the disk ahead of the group it names (HDF5 then cannot open or unlink it)."""
+    with h5py.File(path, "r") as f:
+        addr = h5py.h5o.get_info(f["snapshots"][name].id).addr
+    with open(path, "r+b") as fh:
+        fh.seek(addr)
+        fh.write(bytes(64))
+
+
+def test_a_snapshot_a_kill_left_unreadable_is_skipped_and_the_restart_goes_on(serial_run,
+                                                                               tmp_path):
+    from psph.io import complete_snapshots, read_snapshot
+    copy = tmp_path / "broken.h5"
+    shutil.copy(serial_run, copy)
+    with h5py.File(copy, "r") as f:
+        names = sorted(f["snapshots"])
+    break_header(copy, names[-1])
+    with h5py.File(copy, "r") as f:
+        with pytest.raises(KeyError):
+            f["snapshots"][names[-1]]
+        assert complete_snapshots(f) == names[:-1]
+    assert read_snapshot(str(copy))["name"] == names[-2]
+    r = psph("--restart", str(copy))          # from the last readable snapshot
+    assert r.returncode == 0, r.stderr
+    assert f"snapshot {names[-1]} of {copy} was left unreadable" in r.stdout
+    sa, da = snapshots(serial_run)
+    with h5py.File(copy, "r") as f:
+        got = complete_snapshots(f)
+        assert got == names[:-1] + [f"{int(names[-1]) + 1:06d}"]   # numbered past the broken
+        g = f["snapshots"][got[-1]]
+        order = np.argsort(g["id"][:])
+        for k in sa[names[-1]]:
+            if k != "attrs":
+                assert np.array_equal(g[k][:][order], sa[names[-1]][k]), k
+        db = {k: f["diagnostics"][k][:] for k in diagnostic_names(f)}
+    for k in ("step", "time", "runout", "height", "max_speed"):
+        assert np.array_equal(da[k], db[k]), k
+    with open(str(copy).replace(".h5", ".xdmf")) as fh:
+        grids = [e.get("Name") for e in ET.fromstring(fh.read()).iter("Grid")][1:]
+    assert grids == got
+
+
+def test_snapshots_are_numbered_past_every_name_in_use():
+    from psph.io import next_snapshot_number
+    assert next_snapshot_number([]) == 0
+    assert next_snapshot_number(["000000", "000001", "000003"]) == 4
+
+
 @needs_mpi
 def test_restart_on_two_ranks_into_a_new_file_is_bitwise(serial_run, tmp_path):
     new = tmp_path / "cont.h5"
