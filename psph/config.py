@@ -525,6 +525,8 @@ def unused_keys(cfg: Config) -> list[str]:
     used = set(CORE_KEYS)
     for comp in physics.chosen(cfg):
         used.update(comp.uses)
+    for comp in physics.all_components():
+        used.update(comp.switch)
     lines = []
     for name in sorted(cfg.explicit - used):
         readers = sorted({c.name for c in physics.all_components() if name in c.uses})

@@ -48,8 +48,11 @@ field registries by `python -m psph.docs`.
 
 Groups numbered from `000000` in the order written, at t_b = 0, every
 `output.snapshot_every_tb`, and at the end. Attributes: `time` (s), `tb` (t/√(H0/g)), `step`,
-`dt` (s, the next step), and `complete` = true, set only once the whole snapshot is written
-(a group without it is the remains of a run killed while writing; psph's readers skip it). Each holds one row per particle (granular and boundary), ranks' rows
+`dt` (s, the next step), and `complete` = true, set once the whole snapshot is written.
+A snapshot is written as an anonymous group and linked under its name only after it has been
+flushed whole (Crash safety, below); psph's readers list the groups that open and carry the
+mark (`psph.io.complete_snapshots`), and a new snapshot takes the number after the highest in
+use. Each holds one row per particle (granular and boundary), ranks' rows
 one after another (sort by `id` to compare runs). The table is the field registry
 (`psph/fields.py`); a field that none of the run's components needs is not written (last
 column):
@@ -107,16 +110,24 @@ scheduler signals every process of the job, and `mpirun` forwards its own too).
 ## Crash safety
 
 The file is flushed after every snapshot and is not touched between snapshots, so a run
-killed at any moment outside the few milliseconds of a snapshot write leaves a file that opens
-and holds every completed snapshot (`tests/test_io.py::test_sigkill_leaves_a_readable_file`
-kills runs with SIGKILL at several moments). A run killed during the few milliseconds of a
-snapshot write may leave that one group without its `complete` mark, and a kill during the
+killed at any moment leaves a file that opens and holds every completed snapshot
+(`tests/test_io.py::test_sigkill_leaves_a_readable_file` kills runs with SIGKILL at several
+moments). A snapshot is built as an anonymous group, flushed, marked `complete`, flushed, and
+only then linked into `/snapshots` and flushed again: a kill before the link leaves no trace
+of it, and the link can never reach the disk ahead of the group it names. A kill during the
 diagnostics append beside it may leave the diagnostics datasets of unequal length; readers
-skip the unmarked group and read only the `records` entries of the diagnostics (a restart
-first cuts the datasets back to them). Before the mark and the count existed, about one kill
-in a hundred failed that test; the failure, captured under load, was diagnostics datasets of
-lengths 9 and 11. HDF5 1.10 without SWMR gives no
-guarantee for a kill in the middle of a metadata write. An existing file is never replaced without
+read only the `records` entries (a restart first cuts the datasets back to them).
+
+History, because HDF5 1.10 without SWMR gives no guarantee for a kill in the middle of a
+metadata write: before the mark and the count existed, about one kill in a hundred failed
+that test (diagnostics datasets of lengths 9 and 11). When groups were still created in place
+under their name, CI once caught a kill that left the link on disk and the group's object
+header not: HDF5 can then neither open nor unlink that group ("unable to determine object
+type"). Readers therefore also skip a group that does not open (`psph.io.open_snapshot`); a
+restart from such a file names it on stdout, leaves it where it is and numbers the new
+snapshots after it
+(`tests/test_io.py::test_a_snapshot_a_kill_left_unreadable_is_skipped_and_the_restart_goes_on`
+zeroes a header to make that state). An existing file is never replaced without
 `--overwrite`; when no output path is given, `psph_run.h5` is taken, or `psph_run-1.h5`, … if
 it exists.
 

@@ -55,7 +55,8 @@ def _block_acceleration(tmp_path, theta, phi, cs):
                       'scene.walls=["floor"]', "scene.floor_length=1.0",
                       'material.model="drucker_prager"', f"material.phi_deg={phi}",
                       'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
-                      "time.tb_end=5", "output.snapshot_every_tb=1.0"])
+                      "time.tb_end=5", "output.snapshot_every_tb=1.0",
+                      "scene.contact_friction=0.0"])
     path = tmp_path / f"block{cs}.h5"
     run(cfg, serial_dist(), str(path), quiet=True)
     t, xc = [], []
@@ -75,7 +76,11 @@ def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate(tmp_path):
     # by +-3 % under a nudge of Cs (the flow amplifies rounding); the mean of eight runs is
     # 1.39 +- 0.01, 6 % below the plane-strain value (docs/validation.md section 7: the 5 %
     # of the fidelity issue is not met).  Here the mean of three must pick sin(phi) over
-    # tan(phi): within 10 % of the one, more than 30 % from the other.
+    # tan(phi): within 10 % of the one, more than 30 % from the other.  Without the Coulomb
+    # friction of lone grains (D27), which measures the stress model's basal friction: by
+    # t_b = 3 and 5, 9 % and 28 % of the block's grains have no neighbour inside h (a
+    # dilation of 10 % parts them at h = 1.1 d), and with D27 (the default) the block
+    # accelerates at 1.22 m/s^2 (the mean of these three; docs/validation.md section 7).
     theta, phi = 33.0, 28.0
     runs = [_block_acceleration(tmp_path, theta, phi, cs) for cs in ensemble_cs(20.0)]
     a = float(np.mean([r[0] for r in runs]))

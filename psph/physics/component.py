@@ -23,6 +23,9 @@ class Component:
     uses : tuple of str
         Every ``"section.key"`` it reads; a key given explicitly that no chosen component
         uses is reported before the run (:func:`psph.config.unused_keys`).
+    switch : tuple of str
+        The keys whose value decides whether the component is built (its :meth:`accepts`):
+        read even when it is not, so that turning it off explicitly is no unused key.
     fields : tuple of str
         Per-particle fields it needs beyond :data:`psph.fields.CORE`.
 
@@ -35,6 +38,7 @@ class Component:
     name = ""
     KEYS: dict[str, Key] = {}
     uses: tuple[str, ...] = ()
+    switch: tuple[str, ...] = ()
     fields: tuple[str, ...] = ()
 
     def __init__(self, cfg):

@@ -45,6 +45,7 @@ class SideWalls(Component):
     name = "side-wall friction"
     KEYS = KEYS
     uses = tuple(KEYS)
+    switch = ("scene.channel_width",)
 
     @classmethod
     def accepts(cls, cfg) -> bool:

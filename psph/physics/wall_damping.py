@@ -48,6 +48,7 @@ class WallDamping(Component):
     name = "wall damping"
     KEYS = KEYS
     uses = tuple(KEYS)
+    switch = ("scene.wall_damping",)
 
     @classmethod
     def accepts(cls, cfg) -> bool:

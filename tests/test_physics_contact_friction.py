@@ -1,0 +1,81 @@
+"""Coulomb friction of lone grains against the walls (D27): it acts only on grains with no
+granular neighbour, along the wall that pushes them, in proportion to that push, never
+reverses the sliding, and adds the Coulomb deceleration mu_c g to a grain sliding on the
+floor."""
+import numpy as np
+import pytest
+
+from psph import scene
+from psph.config import load
+from psph.integrator import Simulation
+from psph.physics.contact_friction import lone_grain_friction
+
+from conftest import serial_dist
+
+G = -9.81
+
+
+def test_friction_acts_along_the_wall_in_proportion_to_its_push():
+    # rows: on the floor (push up, sliding in +x), against the left wall (push in +x,
+    # sliding down), with a granular neighbour, in free fall, a boundary particle
+    kind = np.array([0, 0, 0, 0, 1], np.int8)
+    nnb = np.array([0, 0, 2, 0, 0])
+    v = np.array([[0.5, 0.0], [0.0, -0.4], [0.5, 0.0], [0.5, -1.0], [0.5, 0.0]])
+    push = [(0.0, 30.0), (20.0, 0.0), (0.0, 30.0), (0.0, 0.0), (0.0, 30.0)]
+    acc = np.array([[px, G + py] for px, py in push])
+    before = acc.copy()
+    n = lone_grain_friction(5, kind, nnb, v, 0.0, G, 0.4, 1e-6, acc)
+    assert n == 2
+    np.testing.assert_allclose(acc[0] - before[0], [-0.4 * 30.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(acc[1] - before[1], [0.0, 0.4 * 20.0], atol=1e-12)
+    np.testing.assert_array_equal(acc[2:], before[2:])
+
+
+def test_friction_never_reverses_the_sliding():
+    # a huge coefficient is capped at |u_t| / (2 dt): one Verlet step
+    # v^{n+1} = v^{n-1} + 2 dt a stops the sliding and goes no further
+    v = np.array([[0.3, 0.0]])
+    acc = np.array([[0.0, G + 50.0]])
+    dt = 1e-4
+    lone_grain_friction(1, np.zeros(1, np.int8), np.zeros(1, np.int64), v, 0.0, G, 1e9, dt,
+                        acc)
+    assert v[0, 0] + 2.0 * dt * acc[0, 0] == 0.0
+
+
+def slide_one_grain(mu, u0=1.0):
+    """Distance (m) that one grain, set on the floor's boundary particles with a horizontal
+    speed u0, slides before it stops (or in 0.8 s), alone; the wall damping (D21) keeps it
+    in contact with the floor."""
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.floor_length=0.5",
+                      "scene.wall_damping=0.23", f"scene.contact_friction={mu}"])
+    sc = scene.build(cfg)
+    keep = np.concatenate([[0], np.flatnonzero(sc.kind == 1)])
+    vals = {k: v[keep].copy() for k, v in sc.values.items()}
+    d = cfg.sph.d
+    vals["x"][0] = (0.05, 0.6 * d)
+    vals["rho"][0] = cfg.rho0
+    vals["s"][0] = 0.0
+    vals["v"] = np.zeros((len(keep), 2))
+    vals["v"][0] = (u0, 0.0)
+    vals["vp"] = vals["v"].copy()
+    sim = Simulation(cfg, serial_dist(), sc.ids[keep], sc.kind[keep], vals)
+    while sim.t < 0.8:
+        sim.step()
+        i = int(np.flatnonzero(sim.parts.owned("id") == 0)[0])
+        if sim.t > 0.05 and abs(sim.parts.v[i, 0]) < 1e-4:
+            break
+    return float(sim.parts.x[i, 0]) - 0.05
+
+
+def test_a_lone_grain_on_the_floor_is_braked_by_mu_c_g():
+    # the floor of boundary particles brakes a lone grain by itself (its corrugation, with
+    # the damping of the bounces it causes): 1 m/s stops in 0.126 m without the friction.
+    # The friction adds a deceleration mu_c g on average (the mean push is the grain's
+    # weight), read from the slides: u0^2/2 (1/L(mu) - 1/L(0)).  Measured 0.84 mu g for
+    # mu = 0.2 and 0.4 (the push tilts as the grain rides over the particles, so part of
+    # the friction acts upwards)
+    u0 = 1.0
+    free = slide_one_grain(0.0, u0)
+    for mu in (0.2, 0.4):
+        added = 0.5 * u0 * u0 * (1.0 / slide_one_grain(mu, u0) - 1.0 / free)
+        assert 0.7 * mu * abs(G) < added < 1.1 * mu * abs(G), mu
