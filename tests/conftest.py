@@ -75,3 +75,20 @@ def run_all(cmds, jobs=2, timeout=600, cwd=None):
         so, se = proc.communicate(timeout=timeout)
         out[k] = subprocess.CompletedProcess(proc.args, proc.returncode, so, se)
     return out
+
+
+def lone_grain(cfg, x0, v0):
+    """A one-rank Simulation of grain 0 of ``cfg``'s scene alone among the boundary
+    particles, at ``x0`` with velocity ``v0``, at rest density and with no deviator."""
+    from psph import scene
+    from psph.integrator import Simulation
+    sc = scene.build(cfg)
+    keep = np.concatenate([[0], np.flatnonzero(sc.kind == 1)])
+    vals = {k: v[keep].copy() for k, v in sc.values.items()}
+    vals["x"][0] = x0
+    vals["rho"][0] = cfg.rho0
+    vals["s"][0] = 0.0
+    vals["v"] = np.zeros((len(keep), 2))
+    vals["v"][0] = v0
+    vals["vp"] = vals["v"].copy()
+    return Simulation(cfg, serial_dist(), sc.ids[keep], sc.kind[keep], vals)

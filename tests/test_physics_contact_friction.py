@@ -5,12 +5,10 @@ floor."""
 import numpy as np
 import pytest
 
-from psph import scene
 from psph.config import load
-from psph.integrator import Simulation
 from psph.physics.contact_friction import lone_grain_friction
 
-from conftest import serial_dist
+from conftest import lone_grain
 
 G = -9.81
 
@@ -48,17 +46,7 @@ def slide_one_grain(mu, u0=1.0):
     in contact with the floor."""
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.floor_length=0.5",
                       "scene.wall_damping=0.23", f"scene.contact_friction={mu}"])
-    sc = scene.build(cfg)
-    keep = np.concatenate([[0], np.flatnonzero(sc.kind == 1)])
-    vals = {k: v[keep].copy() for k, v in sc.values.items()}
-    d = cfg.sph.d
-    vals["x"][0] = (0.05, 0.6 * d)
-    vals["rho"][0] = cfg.rho0
-    vals["s"][0] = 0.0
-    vals["v"] = np.zeros((len(keep), 2))
-    vals["v"][0] = (u0, 0.0)
-    vals["vp"] = vals["v"].copy()
-    sim = Simulation(cfg, serial_dist(), sc.ids[keep], sc.kind[keep], vals)
+    sim = lone_grain(cfg, (0.05, 0.6 * cfg.sph.d), (u0, 0.0))
     while sim.t < 0.8:
         sim.step()
         i = int(np.flatnonzero(sim.parts.owned("id") == 0)[0])

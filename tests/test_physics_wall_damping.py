@@ -4,13 +4,11 @@ import numpy as np
 
 import pytest
 
-from psph import scene
 from psph.config import load
-from psph.integrator import Simulation
 from psph.physics.wall_damping import WallDamping, damp_normal
 from psph.physics.wall_faces import faces_of
 
-from conftest import serial_dist
+from conftest import lone_grain
 
 
 def test_damping_acts_normal_to_the_walls_it_touches():
@@ -55,16 +53,8 @@ def drop_one_grain(damping, model):
     the floor's boundary particles, alone."""
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", f'material.model="{model}"',
                       f"scene.wall_damping={damping}"])
-    sc = scene.build(cfg)
-    keep = np.concatenate([[0], np.flatnonzero(sc.kind == 1)])
-    vals = {k: v[keep].copy() for k, v in sc.values.items()}
     d = cfg.sph.d
-    vals["x"][0] = (0.05, 3.0 * d)
-    vals["rho"][0] = cfg.rho0
-    vals["s"][0] = 0.0
-    vals["v"] = np.zeros((len(keep), 2))
-    vals["v"][0] = (0.0, -1.0)
-    sim = Simulation(cfg, serial_dist(), sc.ids[keep], sc.kind[keep], vals)
+    sim = lone_grain(cfg, (0.05, 3.0 * d), (0.0, -1.0))
     up = -np.inf
     for _ in range(3000):
         sim.step()
