@@ -12,8 +12,9 @@ Layout (the public contract, docs/output.md):
 
 Each snapshot is written as an anonymous group, flushed, marked ``complete`` and only then
 linked into ``/snapshots`` and flushed again, so a killed run keeps every completed snapshot
-and leaves no half one. The file is flushed after each diagnostics append, whose records count only once ``records`` says so: a run
-killed while appending can leave the datasets of unequal length, never a half record read.
+and leaves no half one. The file is flushed after each diagnostics append, whose records
+count only once ``records`` says so: a run killed while appending can leave the datasets of
+unequal length, never a half record read.
 """
 from __future__ import annotations
 
