@@ -118,15 +118,12 @@ def pair_pass(n, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, fw, rho
                     myy += fm * dy * dy
                     mxy += fm * dx * dy
                 if sums:
-                    fv = vol[j] * f
-                    gx = fv * dx
-                    gy = fv * dy
-                    dux = v[j, 0] - vix
-                    duy = v[j, 1] - viy
-                    rxx += dux * gx
-                    rxy += dux * gy
-                    ryx += duy * gx
-                    ryy += duy * gy
+                    txx, txy, tyx, tyy = gradient_term(vol[j] * f, dx, dy, v[j, 0] - vix,
+                                                       v[j, 1] - viy)
+                    rxx += txx
+                    rxy += txy
+                    ryx += tyx
+                    ryy += tyy
                 if kind[j] == 0:
                     cnt += 1
             else:
@@ -144,10 +141,8 @@ def pair_pass(n, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, fw, rho
             minv[i, 1] = b
             minv[i, 2] = c
             if sums:
-                grad[i, 0] = a * rxx + c * rxy
-                grad[i, 1] = c * rxx + b * rxy
-                grad[i, 2] = a * ryx + c * ryy
-                grad[i, 3] = c * ryx + b * ryy
+                grad[i, 0], grad[i, 1], grad[i, 2], grad[i, 3] = corrected(
+                    a, b, c, rxx, rxy, ryx, ryy)
         elif sums:
             grad[i, 0] = rxx
             grad[i, 1] = rxy
@@ -199,6 +194,23 @@ def inverse_moment(mxx, myy, mxy):
     return 2.0 / tr, 2.0 / tr, 0.0
 
 
+@nb.njit(cache=True, inline="always")
+def gradient_term(fv, dx, dy, dux, duy):
+    """One entry's terms of sum_j S_j u_ji (x) grad W_ij in (12): fv = S_j W'/r, x_ij and
+    u_ji; (xx, xy, yx, yy).  The pair pass and :func:`velocity_gradient` share it, so their
+    sums have the same bits."""
+    gx = fv * dx
+    gy = fv * dy
+    return dux * gx, dux * gy, duy * gx, duy * gy
+
+
+@nb.njit(cache=True, inline="always")
+def corrected(a, b, c, rxx, rxy, ryx, ryy):
+    """L = R M_i^-1, (12), for the sums R = (xx, xy, yx, yy) and the symmetric
+    M_i^-1 = (a, b, c) as (xx, yy, xy); returns (Lxx, Lxy, Lyx, Lyy)."""
+    return a * rxx + c * rxy, c * rxx + b * rxy, a * ryx + c * ryy, c * ryx + b * ryy
+
+
 @nb.njit(cache=True)
 def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
     """Velocity gradient L^{ab} = d u^a / d x^b at particle i, (12) with M_i^-1.
@@ -215,20 +227,14 @@ def velocity_gradient(i, x, v, vol, minv, offsets, nbr, fw):
     for k in range(offsets[i], offsets[i + 1]):
         if fw[k] != 0.0:
             j = nbr[k]
-            f = vol[j] * fw[k]
-            gx = f * (x[i, 0] - x[j, 0])
-            gy = f * (x[i, 1] - x[j, 1])
-            dux = v[j, 0] - vix
-            duy = v[j, 1] - viy
-            rxx += dux * gx
-            rxy += dux * gy
-            ryx += duy * gx
-            ryy += duy * gy
-    lxx = minv[i, 0] * rxx + minv[i, 2] * rxy
-    lxy = minv[i, 2] * rxx + minv[i, 1] * rxy
-    lyx = minv[i, 0] * ryx + minv[i, 2] * ryy
-    lyy = minv[i, 2] * ryx + minv[i, 1] * ryy
-    return lxx, lxy, lyx, lyy
+            txx, txy, tyx, tyy = gradient_term(vol[j] * fw[k], x[i, 0] - x[j, 0],
+                                               x[i, 1] - x[j, 1], v[j, 0] - vix,
+                                               v[j, 1] - viy)
+            rxx += txx
+            rxy += txy
+            ryx += tyx
+            ryy += tyy
+    return corrected(minv[i, 0], minv[i, 1], minv[i, 2], rxx, rxy, ryx, ryy)
 
 
 @nb.njit(cache=True)
