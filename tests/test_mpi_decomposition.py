@@ -81,6 +81,29 @@ def test_drucker_prager_with_dilatancy_is_decomposition_independent():
 
 
 @pytest.mark.mpi(min_size=2)
+def test_friction_of_grains_with_few_neighbours_is_decomposition_independent():
+    # D28 reads the neighbours' velocities, ghosts' among them, in list order
+    from mpi4py import MPI
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "parallel.rebalance_threshold=1.002",
+                      "scene.contact_friction_neighbours=3"])
+    dist = Distributor(MPI.COMM_WORLD)
+    par = Simulation(cfg, dist, *initial_share(cfg, dist))
+    sc = scene.build(cfg)
+    ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.values)
+    braked = 0
+    for _ in range(STEPS // 2):
+        par.step()
+        ser.step()
+        braked += ser.physics.body_forces[0].braked
+    got = dist.gather_owned(par.parts, ("id",) + FIELDS)
+    ref = serial_dist().gather_owned(ser.parts, ("id",) + FIELDS)
+    a, b = np.argsort(got["id"]), np.argsort(ref["id"])
+    for f in FIELDS:
+        assert np.array_equal(got[f][a], ref[f][b]), f"{f} differs"
+    assert braked > 0 and dist.comm.allreduce(par.n_rebuilds) > dist.size
+
+
+@pytest.mark.mpi(min_size=2)
 def test_seams_conserve_mass_count_and_ids(runs):
     cfg, dist, par, ser, sc = runs
     a = by_id(dist, par.parts)
