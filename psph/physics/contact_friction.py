@@ -116,5 +116,6 @@ class ContactFriction(Component):
         """Brake the sliding of the owned grains with few neighbours along the push on them."""
         p, nl = sim.parts, sim.nlist
         mp = sim.momentum
-        self.braked = grain_friction(p.n_owned, p.kind, p.nnb, p.v, mp.grav_x, mp.grav, self.prm, sim.dt,
-                       p.acc, self.most, nl.offsets, nl.nbr, nl.fw)
+        self.braked = grain_friction(p.n_owned, p.kind, p.nnb, p.v, mp.grav_x, mp.grav,
+                                     self.prm, sim.dt, p.acc, self.most, nl.offsets, nl.nbr,
+                                     nl.fw)
