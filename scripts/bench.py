@@ -1,6 +1,7 @@
 """Throughput benchmark: particle-steps per second of the time step, compile time excluded.
 
 Usage: .venv/bin/python scripts/bench.py [--sizes 1e4 1e5] [--repeats 5] [--steps 200]
+           [--order morton]
        mpirun -n 2 .venv/bin/python scripts/bench.py ...   (strips; rank 0 reports)
        .venv/bin/python scripts/bench.py --against WORKTREE [--sizes ...] [--repeats 5]
 
@@ -55,6 +56,20 @@ def interacting_pairs(sim) -> int:
     return int(np.count_nonzero(nl.fw[: nl.offsets[p.n_owned]]))
 
 
+def morton_order(x: np.ndarray, cell: float) -> np.ndarray:
+    """Permutation of the points ``x`` along the Z-order (Morton) curve of square cells of
+    side ``cell``: the cells' 16-bit indices interleaved, the points in a cell kept in order."""
+    def spread(v):
+        v = v & 0xFFFF
+        v = (v | (v << 8)) & 0x00FF00FF
+        v = (v | (v << 4)) & 0x0F0F0F0F
+        v = (v | (v << 2)) & 0x33333333
+        return (v | (v << 1)) & 0x55555555
+    ix = np.floor((x[:, 0] - x[:, 0].min()) / cell).astype(np.int64)
+    iy = np.floor((x[:, 1] - x[:, 1].min()) / cell).astype(np.int64)
+    return np.argsort(spread(ix) | (spread(iy) << 1), kind="stable")
+
+
 def one_run(root, n, args):
     """Median particle-steps/s of one fresh process of ``root``'s bench at size ``n``."""
     with tempfile.NamedTemporaryFile(suffix=".json") as tmp:
@@ -97,6 +112,10 @@ def main():
     ap.add_argument("--cs", type=float, default=30.0)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--json", help="write results here (rank 0)")
+    ap.add_argument("--order", choices=("scene", "morton"), default="scene",
+                    help="memory order of the particles at the start: the scene's (the "
+                         "lattice's rows), or along a Morton curve of cells of 2 d with the "
+                         "ids renumbered in that order (rows are summed in id order)")
     ap.add_argument("--against", metavar="WORKTREE",
                     help="another psph checkout to time in the same invocation (one rank)")
     args = ap.parse_args()
@@ -111,6 +130,10 @@ def main():
         cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", 'material.model="hypoplastic"',
                           *args.overrides])
         ids, kind, values = initial_share(cfg, dist)
+        if args.order == "morton":
+            perm = morton_order(values["x"], 2.0 * d)
+            ids, kind = np.sort(ids), kind[perm]
+            values = {k: v[perm] for k, v in values.items()}
         sim = Simulation(cfg, dist, ids, kind, values)
         for _ in range(20):                      # compile and settle
             sim.step()

@@ -2,6 +2,8 @@
 gravity in E_p, and a Drucker-Prager block sliding down a slope steeper than phi at the
 analytic acceleration of plane-strain flow (validation against an analytic answer)."""
 import math
+import os
+import sys
 
 import h5py
 import numpy as np
@@ -14,7 +16,11 @@ from psph.driver import initial_share, run
 from psph.integrator import Simulation
 from psph.io import complete_snapshots
 
-from conftest import ensemble_cs, serial_dist
+from conftest import serial_dist
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                                "scripts"))
+import block_slide  # noqa: E402
 
 
 @pytest.mark.parametrize("theta", [0.0, 30.0, -20.0])
@@ -50,45 +56,28 @@ def test_potential_energy_on_a_slope_is_the_height_against_gravity():
     assert rec["Ep"] == pytest.approx(1.0 - m * 0.01 * math.sin(math.radians(20)) / diag.my0)
 
 
-def _block_acceleration(tmp_path, theta, phi, cs):
-    cfg = load(None, ["scene.length=0.05", "scene.height=0.01", "sph.d=1e-3", f"sph.cs={cs}",
-                      'scene.walls=["floor"]', "scene.floor_length=1.0",
-                      'material.model="drucker_prager"', f"material.phi_deg={phi}",
-                      'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
-                      "time.tb_end=5", "output.snapshot_every_tb=1.0",
-                      "scene.contact_friction=0.0"])
-    path = tmp_path / f"block{cs}.h5"
-    run(cfg, serial_dist(), str(path), quiet=True)
-    t, xc = [], []
-    with h5py.File(path, "r") as f:
-        for n in complete_snapshots(f):
-            g = f["snapshots"][n]
-            t.append(g.attrs["time"])
-            xc.append(g["x"][:][g["kind"][:] == 0][:, 0].mean())
-    return 2.0 * np.polyfit(t, xc, 2)[0], cfg.scene.g
-
-
-def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate(tmp_path):
-    # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg: the centre of
-    # mass accelerates at g (sin theta - cos theta mu_b) with mu_b = sin(phi), the friction
-    # that plane-strain flow at zero dilatancy mobilises (Davis 1968), not tan(phi) (a
-    # Coulomb slip plane): 1.48 against 0.97 m/s^2, 35 % apart.  One run's figure scatters
-    # by +-3 % under a nudge of Cs (the flow amplifies rounding); the mean of eight runs is
-    # 1.39 +- 0.01, 6 % below the plane-strain value (docs/validation.md section 7: the 5 %
-    # of the fidelity issue is not met).  Here the mean of three must pick sin(phi) over
-    # tan(phi): within 10 % of the one, more than 30 % from the other.  Without the Coulomb
-    # friction of lone grains (D27), which measures the stress model's basal friction: by
-    # t_b = 3 and 5, 9 % and 28 % of the block's grains have no neighbour inside h (a
-    # dilation of 10 % parts them at h = 1.1 d), and with D27 (the default) the block
-    # accelerates at 1.22 m/s^2 (the mean of these three; docs/validation.md section 7).
+def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate():
+    # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg, 20 d deep: the
+    # centre of mass accelerates at g (sin theta - cos theta mu_b) with mu_b = sin(phi), the
+    # friction that plane-strain flow at zero dilatancy mobilises (Davis 1968), not tan(phi)
+    # (a Coulomb slip plane): 1.48 against 0.97 m/s^2.  One run scatters by +-1.5 % under a
+    # nudge of Cs (the flow amplifies rounding): the mean of two runs must lie within 5 % of
+    # the plane-strain value (the fidelity issue's target) and more than 30 % from tan(phi),
+    # and over the middle third of the run the floor must carry mu_eff = F_x / |F_y| within
+    # 3 % of sin(phi).  Over the first third the stress is still building from the
+    # isotropic start (mu_eff 0.41) and over the last it has risen to 0.51 with the speed
+    # (docs/validation.md section 7, scripts/block_slide.py: 10, 20 and 40 d deep).
+    # Without the Coulomb friction of lone grains (D27): the check is of the stress model.
     theta, phi = 33.0, 28.0
-    runs = [_block_acceleration(tmp_path, theta, phi, cs) for cs in ensemble_cs(20.0)]
-    a = float(np.mean([r[0] for r in runs]))
-    th, g = math.radians(theta), runs[0][1]
+    runs = [block_slide.one_block(theta, 5e-4, k, dist=serial_dist()) for k in (-1, 1)]
+    ratio = float(np.mean([r["ratio"] for r in runs]))
+    th, g = math.radians(theta), 9.81
     davis = g * (math.sin(th) - math.cos(th) * math.sin(math.radians(phi)))
     coulomb = g * (math.sin(th) - math.cos(th) * math.tan(math.radians(phi)))
-    assert abs(a / davis - 1.0) < 0.10, (a, davis, coulomb)
-    assert abs(a / coulomb - 1.0) > 0.3
+    assert abs(ratio - 1.0) < 0.05, runs
+    assert abs(ratio * davis / coulomb - 1.0) > 0.3
+    mu_mid = float(np.mean([r["mu"][1] for r in runs]))
+    assert mu_mid == pytest.approx(math.sin(math.radians(phi)), rel=0.03), runs
 
 
 def _layer_top_shift(tmp_path, theta, model="drucker_prager"):

@@ -1,0 +1,114 @@
+"""A Drucker-Prager block sliding down a slope steeper than phi, against the analytic
+acceleration g (sin theta - cos theta mu_b), mu_b = sin(phi) (docs/validation.md §7).
+
+The block (0.05 m x 0.01 m by default, phi = 28 deg, psi = 0, the strain-rate correction,
+Cs = 20 m/s, free at both ends on a 1 m floor tilted by ``scene.slope_deg``) runs to
+t_b = 5 without the Coulomb friction of lone grains (D27: the check is of the stress model's
+basal friction).  One run is one draw (the flow amplifies rounding), so each resolution is
+run ``--draws`` times with Cs nudged by k 1e-5, k = +-1, +-2, ...  For each run:
+
+- the acceleration of the centre of mass, twice the leading coefficient of a parabola
+  fitted to x_c(t) over the whole run (snapshots every t_b = 0.5), and its ratio to the
+  plane-strain value g (sin theta - cos theta sin phi);
+- the friction the floor carries, mu_eff = F_x / |F_y| of the grains' force on it
+  (``/diagnostics/force/floor``) over the first, middle and last third of the run: the
+  centre of mass accelerates at g (sin theta - cos theta mu_eff) exactly, since the block's
+  ends are free.
+
+Usage::
+
+    .venv/bin/python scripts/block_slide.py [--theta 33] [--d 1e-3 5e-4] [--draws 4]
+        [--jobs 2] [--set KEY=VALUE ...]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import sys
+import tempfile
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from psph.config import load  # noqa: E402
+from psph.decomposition import Distributor  # noqa: E402
+from psph.driver import run  # noqa: E402
+from psph.io import complete_snapshots  # noqa: E402
+
+PHI = 28.0
+
+
+def block_config(theta: float, d: float, cs: float, overrides=()):
+    """The block's configuration (docs/validation.md §7)."""
+    return load(None, ["scene.length=0.05", "scene.height=0.01", f"sph.d={d!r}",
+                       f"sph.cs={cs!r}", 'scene.walls=["floor"]', "scene.floor_length=1.0",
+                       'material.model="drucker_prager"', f"material.phi_deg={PHI}",
+                       'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
+                       "time.tb_end=5", "output.snapshot_every_tb=0.5",
+                       "scene.contact_friction=0.0", *overrides])
+
+
+def one_block(theta: float, d: float, k: int, overrides=(), dist=None) -> dict:
+    """Run one draw (Cs = 20 (1 + k 1e-5) m/s) on ``dist`` (default: a Distributor on
+    COMM_WORLD) and measure it: ``acc`` (m/s^2), ``ratio`` to the plane-strain value and
+    ``mu``, the floor's friction over the run's three thirds."""
+    cfg = block_config(theta, d, 20.0 * (1.0 + k * 1e-5), overrides)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "block.h5")
+        run(cfg, dist or Distributor(), path, quiet=True)
+        t, xc = [], []
+        with h5py.File(path, "r") as f:
+            for n in complete_snapshots(f):
+                g = f["snapshots"][n]
+                t.append(g.attrs["time"])
+                xc.append(g["x"][:][g["kind"][:] == 0][:, 0].mean())
+            dg = f["diagnostics"]
+            tt, force = dg["time"][:], dg["force/floor"][:]
+    th = math.radians(theta)
+    g = cfg.scene.g
+    davis = g * (math.sin(th) - math.cos(th) * math.sin(math.radians(PHI)))
+    acc = 2.0 * np.polyfit(t, xc, 2)[0]
+    thirds = np.array_split(np.arange(len(tt)), 3)
+    mu = [float(force[s, 0].sum() / abs(force[s, 1].sum())) for s in thirds]
+    return {"k": k, "acc": float(acc), "ratio": float(acc / davis), "mu": mu}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--theta", type=float, default=33.0)
+    ap.add_argument("--d", type=float, nargs="+", default=[1e-3, 5e-4])
+    ap.add_argument("--draws", type=int, default=4)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    args = ap.parse_args()
+    ks = [s * (i // 2 + 1) for i, s in zip(range(args.draws), [-1, 1] * args.draws)]
+    th = math.radians(args.theta)
+    sphi, tphi = math.sin(math.radians(PHI)), math.tan(math.radians(PHI))
+    g = 9.81
+    print(f"theta = {args.theta} deg, phi = {PHI} deg: g (sin th - cos th sin phi) = "
+          f"{g * (math.sin(th) - math.cos(th) * sphi):.4f} m/s^2 (mu_b = sin phi = {sphi:.4f}); "
+          f"tan phi gives {g * (math.sin(th) - math.cos(th) * tphi):.4f}")
+    with ProcessPoolExecutor(max_workers=args.jobs,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        for d in args.d:
+            res = list(pool.map(one_block, [args.theta] * len(ks), [d] * len(ks), ks,
+                                [tuple(args.overrides)] * len(ks)))
+            r = [x["ratio"] for x in res]
+            sem = statistics.stdev(r) / math.sqrt(len(r)) if len(r) > 1 else 0.0
+            mu = np.array([x["mu"] for x in res]).mean(axis=0)
+            mids = ", ".join(f"{x['mu'][1]:.3f}" for x in res)
+            print(f"d = {d:g} m ({0.01 / d:.0f} d deep): acceleration / "
+                  f"plane-strain value {statistics.mean(r):.3f} +- {sem:.3f} "
+                  f"(runs {', '.join(f'{x:.3f}' for x in r)}); floor's mu_eff over the "
+                  f"thirds of the run {mu[0]:.3f}, {mu[1]:.3f}, {mu[2]:.3f} (the middle "
+                  f"one's runs {mids})", flush=True)
+
+
+if __name__ == "__main__":
+    main()
