@@ -1,0 +1,80 @@
+"""A periodic layer tilted slowly, then held: does it stay at rest below its static angle?
+
+Usage: .venv/bin/python scripts/tilt_layer.py [--theta 23] [--step 1] [--per 1] [--hold 20]
+           [--set KEY=VALUE ...]
+
+The layer of docs/validation.md §7 (Drucker-Prager, phi = 28 deg, psi = 0, the strain-rate
+correction, Cs = 20 m/s, d = 1 mm, 0.04 m long and 0.01 m deep, periodic along the floor)
+first settles on a level floor for t_b = 2. The floor is then tilted by ``--step`` degrees
+every ``--per`` t_b up to ``--theta``, as on a tilting table: each stage restarts from the
+last snapshot of the one before with the slope turned (the state is carried bitwise; only
+``scene.slope_deg`` changes). At ``--theta`` it is held for ``--hold`` t_b. Prints the
+largest displacement of the top row while tilting and while held, in units of d.
+"""
+import argparse
+import os
+import sys
+import tempfile
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from psph.config import load  # noqa: E402
+from psph.decomposition import Distributor  # noqa: E402
+from psph.driver import run  # noqa: E402
+from psph.io import complete_snapshots, read_snapshot  # noqa: E402
+
+BASE = ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.04",
+        "scene.height=0.01", "sph.d=1e-3", "sph.cs=20.0", 'material.model="drucker_prager"',
+        'sph.gradient_correction="strain"', "output.snapshot_every_tb=1"]
+
+
+def last_positions(path: str) -> tuple[np.ndarray, np.ndarray]:
+    """Positions sorted by id and the granular mask of the last snapshot of ``path``."""
+    with h5py.File(path, "r") as f:
+        g = f["snapshots"][complete_snapshots(f)[-1]]
+        o = np.argsort(g["id"][:])
+        return g["x"][:][o], g["kind"][:][o] == 0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--theta", type=float, default=23.0)
+    ap.add_argument("--step", type=float, default=1.0)
+    ap.add_argument("--per", type=float, default=1.0)
+    ap.add_argument("--hold", type=float, default=20.0)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    a = ap.parse_args()
+    stages = [(0.0, 2.0)] + [(float(th), a.per)
+                           for th in np.arange(a.step, a.theta + 1e-9, a.step)]
+    stages.append((a.theta, a.hold))
+    tmp = tempfile.mkdtemp()
+    dist = Distributor()
+    tb, snap, marks = 0.0, None, []
+    for k, (theta, dur) in enumerate(stages):
+        tb += dur
+        cfg = load(None, BASE + a.overrides + [f"scene.slope_deg={theta!r}",
+                                                f"time.tb_end={tb!r}"])
+        path = os.path.join(tmp, f"stage{k}.h5")
+        run(cfg, dist, path, quiet=True, restart=snap)
+        snap = read_snapshot(path)
+        marks.append(path)
+    if dist.rank:
+        return
+    x0, gran = last_positions(marks[0])
+    top = gran & (x0[:, 1] > x0[gran, 1].max() - cfg.sph.d)
+
+    def moved(p, q):
+        dx = last_positions(q)[0] - last_positions(p)[0]
+        dx[:, 0] = (dx[:, 0] + 0.5 * cfg.period) % cfg.period - 0.5 * cfg.period
+        return np.hypot(dx[top, 0], dx[top, 1]).max() / cfg.sph.d
+
+    print(f"tilted to {a.theta} deg by {a.step} deg every t_b {a.per}: the top row moved "
+          f"{moved(marks[0], marks[-2]):.3f} d while tilting, {moved(marks[-2], marks[-1]):.3f} d "
+          f"while held for t_b {a.hold}")
+
+
+if __name__ == "__main__":
+    main()
