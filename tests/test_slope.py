@@ -68,7 +68,7 @@ def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate():
     # isotropic start (mu_eff 0.41) and over the last it has risen to 0.51 with the speed
     # (docs/validation.md section 7, scripts/block_slide.py: 10, 20 and 40 d deep).
     # Without the Coulomb friction of lone grains (D27): the check is of the stress model.
-    theta, phi = 33.0, 28.0
+    theta, phi = 33.0, block_slide.PHI
     runs = [block_slide.one_block(theta, 5e-4, k, dist=serial_dist()) for k in (-1, 1)]
     ratio = float(np.mean([r["ratio"] for r in runs]))
     th, g = math.radians(theta), 9.81
