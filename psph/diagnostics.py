@@ -57,7 +57,7 @@ def layout(cfg) -> dict[str, tuple[str, str, int]]:
         if w in cfg.scene.walls:
             out[f"force/{w}"] = ("N/m", f"force per unit width (x, y) that the granular "
                                  f"material exerts on the {w}, from the momentum equation's "
-                                 f"pair forces", 2)
+                                 f"pair forces (D27's body force not included)", 2)
     for b in cfg.boundaries:
         out[f"force/{b.name}"] = ("N/m", f"force per unit width (x, y) that the granular "
                                   f"material exerts on the boundary {b.name!r} ({b.shape}), "

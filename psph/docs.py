@@ -181,7 +181,8 @@ def output_page() -> str:
     diag.append("| `force/<wall>` | N/m | (n, 2): force per unit width (x, y) that the "
                 "granular material exerts on the wall (`floor`, `left`, `right`: those the "
                 "scene has), from the momentum equation's pair forces, summed over the grains "
-                "that touch it; action equals reaction, so at rest the floor carries the "
+                "that touch it (the Coulomb friction of lone grains, D27, a body force, is "
+                "not in it); action equals reaction, so at rest the floor carries the "
                 "weight sum m g |")
     return OUTPUT_HEAD + "\n".join(rows) + "\n" + DIAG_HEAD + "\n".join(diag) + "\n" + DIAG_TAIL
 
