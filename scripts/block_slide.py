@@ -42,11 +42,19 @@ from psph.driver import run  # noqa: E402
 from psph.io import complete_snapshots  # noqa: E402
 
 PHI = 28.0
+LENGTH, HEIGHT = 0.05, 0.01
+
+
+def sliding_acceleration(theta: float, mu_b: float, g: float = 9.81) -> float:
+    """Analytic acceleration g (sin theta - cos theta mu_b) of a block sliding on a base
+    that mobilises the friction mu_b (m/s^2; theta in degrees)."""
+    th = math.radians(theta)
+    return g * (math.sin(th) - math.cos(th) * mu_b)
 
 
 def block_config(theta: float, d: float, cs: float, overrides=()):
     """The block's configuration (docs/validation.md §7)."""
-    return load(None, ["scene.length=0.05", "scene.height=0.01", f"sph.d={d!r}",
+    return load(None, [f"scene.length={LENGTH!r}", f"scene.height={HEIGHT!r}", f"sph.d={d!r}",
                        f"sph.cs={cs!r}", 'scene.walls=["floor"]', "scene.floor_length=1.0",
                        'material.model="drucker_prager"', f"material.phi_deg={PHI}",
                        'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
@@ -70,9 +78,7 @@ def one_block(theta: float, d: float, k: int, overrides=(), dist=None) -> dict:
                 xc.append(g["x"][:][g["kind"][:] == 0][:, 0].mean())
             dg = f["diagnostics"]
             tt, force = dg["time"][:], dg["force/floor"][:]
-    th = math.radians(theta)
-    g = cfg.scene.g
-    davis = g * (math.sin(th) - math.cos(th) * math.sin(math.radians(PHI)))
+    davis = sliding_acceleration(theta, math.sin(math.radians(PHI)), cfg.scene.g)
     acc = 2.0 * np.polyfit(t, xc, 2)[0]
     thirds = np.array_split(np.arange(len(tt)), 3)
     mu = [float(force[s, 0].sum() / abs(force[s, 1].sum())) for s in thirds]
@@ -88,12 +94,10 @@ def main() -> None:
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args()
     ks = [s * (i // 2 + 1) for i, s in zip(range(args.draws), [-1, 1] * args.draws)]
-    th = math.radians(args.theta)
     sphi, tphi = math.sin(math.radians(PHI)), math.tan(math.radians(PHI))
-    g = 9.81
     print(f"theta = {args.theta} deg, phi = {PHI} deg: g (sin th - cos th sin phi) = "
-          f"{g * (math.sin(th) - math.cos(th) * sphi):.4f} m/s^2 (mu_b = sin phi = {sphi:.4f}); "
-          f"tan phi gives {g * (math.sin(th) - math.cos(th) * tphi):.4f}")
+          f"{sliding_acceleration(args.theta, sphi):.4f} m/s^2 (mu_b = sin phi = {sphi:.4f}); "
+          f"tan phi gives {sliding_acceleration(args.theta, tphi):.4f}")
     with ProcessPoolExecutor(max_workers=args.jobs,
                              mp_context=multiprocessing.get_context("spawn")) as pool:
         for d in args.d:
@@ -103,7 +107,7 @@ def main() -> None:
             sem = statistics.stdev(r) / math.sqrt(len(r)) if len(r) > 1 else 0.0
             mu = np.array([x["mu"] for x in res]).mean(axis=0)
             mids = ", ".join(f"{x['mu'][1]:.3f}" for x in res)
-            print(f"d = {d:g} m ({0.01 / d:.0f} d deep): acceleration / "
+            print(f"d = {d:g} m ({HEIGHT / d:.0f} d deep): acceleration / "
                   f"plane-strain value {statistics.mean(r):.3f} +- {sem:.3f} "
                   f"(runs {', '.join(f'{x:.3f}' for x in r)}); floor's mu_eff over the "
                   f"thirds of the run {mu[0]:.3f}, {mu[1]:.3f}, {mu[2]:.3f} (the middle "

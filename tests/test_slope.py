@@ -71,9 +71,8 @@ def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate():
     theta, phi = 33.0, block_slide.PHI
     runs = [block_slide.one_block(theta, 5e-4, k, dist=serial_dist()) for k in (-1, 1)]
     ratio = float(np.mean([r["ratio"] for r in runs]))
-    th, g = math.radians(theta), 9.81
-    davis = g * (math.sin(th) - math.cos(th) * math.sin(math.radians(phi)))
-    coulomb = g * (math.sin(th) - math.cos(th) * math.tan(math.radians(phi)))
+    davis = block_slide.sliding_acceleration(theta, math.sin(math.radians(phi)))
+    coulomb = block_slide.sliding_acceleration(theta, math.tan(math.radians(phi)))
     assert abs(ratio - 1.0) < 0.05, runs
     assert abs(ratio * davis / coulomb - 1.0) > 0.3
     mu_mid = float(np.mean([r["mu"][1] for r in runs]))
