@@ -56,12 +56,14 @@ def layout(cfg) -> dict[str, tuple[str, str, int]]:
     for w in WALLS:
         if w in cfg.scene.walls:
             out[f"force/{w}"] = ("N/m", f"force per unit width (x, y) that the granular "
-                                 f"material exerts on the {w}, from the momentum equation's "
-                                 f"pair forces (D27's body force not included)", 2)
+                                 f"material exerts on the {w}: the momentum equation's pair "
+                                 f"forces and the reaction of the walls' body forces (the "
+                                 f"friction of lone grains, D27; the wall damping, D21)", 2)
     for b in cfg.boundaries:
         out[f"force/{b.name}"] = ("N/m", f"force per unit width (x, y) that the granular "
-                                  f"material exerts on the boundary {b.name!r} ({b.shape}), "
-                                  f"from the momentum equation's pair forces", 2)
+                                  f"material exerts on the boundary {b.name!r} ({b.shape}): "
+                                  f"the momentum equation's pair forces and the reaction of "
+                                  f"the friction of lone grains (D27)", 2)
     return out
 
 
@@ -201,6 +203,7 @@ class Diagnostics:
         self._maxes = np.zeros(4)
         self._fw = np.zeros(0)
         self._acc = np.zeros((0, 2))
+        self._push = np.zeros((0, 2))
         self._faces = sim.physics.faces.true_array
         self._quads = geometry.solid_quads(sim.cfg.boundaries, sim.cfg.sph.d,
                                            sim.cfg.scene.wall_layers)
@@ -244,7 +247,8 @@ class Diagnostics:
 
     def _wall_forces(self) -> None:
         """This rank's share of each wall's force into ``_sums[5:]``: the momentum pass run
-        over each wall's list entries alone (:func:`wall_pairs`), its reaction summed."""
+        over each wall's list entries alone (:func:`wall_pairs`), its reaction summed, plus
+        the reaction of the body forces that the walls exert (D21, D27)."""
         sim = self.sim
         p, nl = sim.parts, sim.nlist
         if not self.walls:
@@ -253,14 +257,24 @@ class Diagnostics:
             self._fw = np.zeros(len(nl.fw))
         if len(self._acc) < p.n:
             self._acc = np.zeros((p.capacity, 2))
+        forces = [f for f in sim.physics.body_forces if f.wall_reaction is not None]
         # the boundary particles' velocity of the step's momentum pass (D26)
         sim.physics.wall_velocity.set(sim)
+        if forces:
+            # every boundary particle's push on each grain, for the shares of D27
+            if len(self._push) < p.n:
+                self._push = np.zeros((p.capacity, 2))
+            wall_pairs(p.n_owned, p.kind, p.id, p.x, nl.offsets, nl.nbr, nl.fw, -1, 0,
+                       np.iinfo(np.int64).max, self._fw)
+            sim.momentum_pass(self._fw, self._push, once=False)
         for c, (_, wall, lo, hi) in enumerate(self.walls):
             wall_pairs(p.n_owned, p.kind, p.id, p.x, nl.offsets, nl.nbr, nl.fw, wall, lo, hi,
                        self._fw)
             sim.momentum_pass(self._fw, self._acc, once=False)
             reaction(p.n_owned, p.kind, p.m, self._acc, sim.momentum.grav_x, sim.momentum.grav,
                      self._sums, 5 + 2 * c)
+            for force in forces:
+                force.wall_reaction(sim, self._push, self._acc, wall, self._sums, 5 + 2 * c)
         sim.physics.wall_velocity.restore(sim)
 
     def record(self) -> dict:

@@ -180,10 +180,12 @@ def output_page() -> str:
     diag = [f"| `{k}` | {u} | {doc} |" for k, (u, doc) in DIAG_FIELDS.items()]
     diag.append("| `force/<wall>` | N/m | (n, 2): force per unit width (x, y) that the "
                 "granular material exerts on the wall (`floor`, `left`, `right`: those the "
-                "scene has), from the momentum equation's pair forces, summed over the grains "
-                "that touch it (the Coulomb friction of lone grains, D27, a body force, is "
-                "not in it); action equals reaction, so at rest the floor carries the "
-                "weight sum m g |")
+                "scene has): the momentum equation's pair forces, summed over the grains "
+                "that touch it, and the reaction of the body forces that the walls exert "
+                "(the Coulomb friction of lone grains, D27, shared among the walls that push "
+                "a grain in proportion to their push; the wall damping, D21; D28's friction "
+                "acts against the grains' neighbours and is not in it); action equals "
+                "reaction, so at rest the floor carries the weight sum m g |")
     return OUTPUT_HEAD + "\n".join(rows) + "\n" + DIAG_HEAD + "\n".join(diag) + "\n" + DIAG_TAIL
 
 

@@ -1,5 +1,7 @@
 """A Drucker-Prager block sliding down a slope steeper than phi, against the analytic
-acceleration g (sin theta - cos theta mu_b), mu_b = sin(phi) (docs/validation.md §7).
+acceleration g (sin theta - cos theta mu_b), mu_b = n alpha_phi = 0.453 at phi = 28 deg: the
+ratio of shear to normal stress that the model holds in steady simple shear
+(:func:`simple_shear_friction`; docs/validation.md §7).
 
 The block (0.05 m x 0.01 m by default, phi = 28 deg, psi = 0, the strain-rate correction,
 Cs = 20 m/s, free at both ends on a 1 m floor tilted by ``scene.slope_deg``) runs to
@@ -9,7 +11,7 @@ run ``--draws`` times with Cs nudged by k 1e-5, k = +-1, +-2, ...  For each run:
 
 - the acceleration of the centre of mass, twice the leading coefficient of a parabola
   fitted to x_c(t) over the whole run (snapshots every t_b = 0.5), and its ratio to the
-  plane-strain value g (sin theta - cos theta sin phi);
+  model's value g (sin theta - cos theta mu_b);
 - the friction the floor carries, mu_eff = F_x / |F_y| of the grains' force on it
   (``/diagnostics/force/floor``) over the first, middle and last third of the run: the
   centre of mass accelerates at g (sin theta - cos theta mu_eff) exactly, since the block's
@@ -40,6 +42,7 @@ from psph.config import load  # noqa: E402
 from psph.decomposition import Distributor  # noqa: E402
 from psph.driver import run  # noqa: E402
 from psph.io import complete_snapshots  # noqa: E402
+from psph.physics import yield_surface  # noqa: E402
 
 PHI = 28.0
 LENGTH, HEIGHT = 0.05, 0.01
@@ -50,6 +53,16 @@ def sliding_acceleration(theta: float, mu_b: float, g: float = 9.81) -> float:
     that mobilises the friction mu_b (m/s^2; theta in degrees)."""
     th = math.radians(theta)
     return g * (math.sin(th) - math.cos(th) * mu_b)
+
+
+def simple_shear_friction(cfg) -> float:
+    """mu_b = sqrt(J2)/P = n alpha_phi (+ k_c/P, 0 here) of a Drucker-Prager material in
+    steady simple shear, where s_xx = s_yy = 0 and so the shear on the planes of flow is
+    sqrt(J2) and the normal stress is P (D8: n = 3, 3 alpha_phi = tan phi /
+    sqrt(1 + 4/3 tan^2 phi) = sin 26.9 deg at phi = 28 deg; Mohr-Coulomb's sin phi would
+    need 3 alpha = sin phi)."""
+    alpha, _ = yield_surface.dp_constants(cfg.material.phi_deg, cfg.material.cohesion)
+    return yield_surface.n_invariant(cfg) * alpha
 
 
 def block_config(theta: float, d: float, cs: float, overrides=()):
@@ -64,8 +77,9 @@ def block_config(theta: float, d: float, cs: float, overrides=()):
 
 def one_block(theta: float, d: float, k: int, overrides=(), dist=None) -> dict:
     """Run one draw (Cs = 20 (1 + k 1e-5) m/s) on ``dist`` (default: a Distributor on
-    COMM_WORLD) and measure it: ``acc`` (m/s^2), ``ratio`` to the plane-strain value and
-    ``mu``, the floor's friction over the run's three thirds."""
+    COMM_WORLD) and measure it: ``acc`` (m/s^2), ``ratio`` to the model's value
+    g (sin theta - cos theta mu_b) (:func:`simple_shear_friction`) and ``mu``, the floor's
+    friction over the run's three thirds."""
     cfg = block_config(theta, d, 20.0 * (1.0 + k * 1e-5), overrides)
     with tempfile.TemporaryDirectory() as tmp:
         path = os.path.join(tmp, "block.h5")
@@ -78,11 +92,11 @@ def one_block(theta: float, d: float, k: int, overrides=(), dist=None) -> dict:
                 xc.append(g["x"][:][g["kind"][:] == 0][:, 0].mean())
             dg = f["diagnostics"]
             tt, force = dg["time"][:], dg["force/floor"][:]
-    davis = sliding_acceleration(theta, math.sin(math.radians(PHI)), cfg.scene.g)
+    model = sliding_acceleration(theta, simple_shear_friction(cfg), cfg.scene.g)
     acc = 2.0 * np.polyfit(t, xc, 2)[0]
     thirds = np.array_split(np.arange(len(tt)), 3)
     mu = [float(force[s, 0].sum() / abs(force[s, 1].sum())) for s in thirds]
-    return {"k": k, "acc": float(acc), "ratio": float(acc / davis), "mu": mu}
+    return {"k": k, "acc": float(acc), "ratio": float(acc / model), "mu": mu}
 
 
 def main() -> None:
@@ -94,10 +108,13 @@ def main() -> None:
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args()
     ks = [s * (i // 2 + 1) for i, s in zip(range(args.draws), [-1, 1] * args.draws)]
+    mu_b = simple_shear_friction(block_config(args.theta, args.d[0], 20.0, args.overrides))
     sphi, tphi = math.sin(math.radians(PHI)), math.tan(math.radians(PHI))
-    print(f"theta = {args.theta} deg, phi = {PHI} deg: g (sin th - cos th sin phi) = "
-          f"{sliding_acceleration(args.theta, sphi):.4f} m/s^2 (mu_b = sin phi = {sphi:.4f}); "
-          f"tan phi gives {sliding_acceleration(args.theta, tphi):.4f}")
+    print(f"theta = {args.theta} deg, phi = {PHI} deg: the model's mu_b = n alpha_phi = "
+          f"{mu_b:.4f} gives g (sin th - cos th mu_b) = "
+          f"{sliding_acceleration(args.theta, mu_b):.4f} m/s^2; sin phi = {sphi:.4f} gives "
+          f"{sliding_acceleration(args.theta, sphi):.4f}, tan phi "
+          f"{sliding_acceleration(args.theta, tphi):.4f}")
     with ProcessPoolExecutor(max_workers=args.jobs,
                              mp_context=multiprocessing.get_context("spawn")) as pool:
         for d in args.d:
@@ -108,7 +125,7 @@ def main() -> None:
             mu = np.array([x["mu"] for x in res]).mean(axis=0)
             mids = ", ".join(f"{x['mu'][1]:.3f}" for x in res)
             print(f"d = {d:g} m ({HEIGHT / d:.0f} d deep): acceleration / "
-                  f"plane-strain value {statistics.mean(r):.3f} +- {sem:.3f} "
+                  f"the model's value {statistics.mean(r):.3f} +- {sem:.3f} "
                   f"(runs {', '.join(f'{x:.3f}' for x in r)}); floor's mu_eff over the "
                   f"thirds of the run {mu[0]:.3f}, {mu[1]:.3f}, {mu[2]:.3f} (the middle "
                   f"one's runs {mids})", flush=True)

@@ -10,7 +10,7 @@ from psph.driver import initial_share, run
 from psph.integrator import Simulation
 from psph.io import read_diagnostics
 
-from conftest import serial_dist, settled_wall_forces
+from conftest import lone_grain, serial_dist, settled_wall_forces
 
 BOX = ['scene.walls=["left", "right", "floor"]', 'material.model="hypoplastic"',
        'material.deviator="maxwell"']
@@ -36,25 +36,79 @@ def test_force_datasets_follow_the_walls_of_the_scene():
     assert "force/right" in layout(load(None, BOX))
 
 
+def grain_accelerations(sim):
+    """The owned particles' accelerations of the current state, as the step makes them:
+    the momentum equation's pair terms, then the body forces (D21, D27)."""
+    p = sim.parts
+    saved = p.acc.copy()
+    sim.momentum_pass(sim.nlist.fw, p.acc)
+    for force in sim.physics.body_forces:
+        force.apply(sim)
+    acc = p.acc.copy()
+    p.acc[:] = saved
+    return acc
+
+
+def net_force(sim, acc):
+    """sum_i m_i (a_i - g) over the owned grains, N/m."""
+    p = sim.parts
+    g = p.owned("kind") == 0
+    m = p.owned("m")[g][:, None]
+    return (m * (acc[: p.n_owned][g] - [sim.momentum.grav_x, sim.momentum.grav])).sum(axis=0)
+
+
 @pytest.mark.parametrize("corr", ["none", "all"])
 def test_wall_forces_are_the_reaction_of_the_grains_momentum(corr):
     # mid-collapse: sum_i m_i (a_i - g) over the grains = - (sum of the walls' forces), since
-    # the grain-grain pair terms cancel (action equals reaction)
+    # the grain-grain pair terms cancel (action equals reaction) and the body forces of
+    # the schema default (D27) are the walls'
     cfg, sim = make(f'sph.gradient_correction="{corr}"')
     for _ in range(300):
         sim.step()
     diag = Diagnostics(sim)
     rec = diag.record()
-    p = sim.parts
-    acc = np.zeros((p.capacity, 2))
-    sim.momentum_pass(sim.nlist.fw, acc)
-    g = p.owned("kind") == 0
-    m = p.owned("m")[g][:, None]
-    net = (m * (acc[: p.n_owned][g] - [0.0, -cfg.scene.g])).sum(axis=0)
+    net = net_force(sim, grain_accelerations(sim))
     walls = rec["force/floor"] + rec["force/left"]
-    weight = float(m.sum()) * cfg.scene.g
+    weight = float(sim.parts.owned("m")[sim.parts.owned("kind") == 0].sum()) * cfg.scene.g
     np.testing.assert_allclose(net, -walls, atol=1e-9 * weight)
     assert abs(walls[1]) > 0.3 * weight        # the floor carries a real load here
+
+
+def test_the_floor_force_holds_the_friction_and_damping_of_a_lone_grain():
+    # one grain sliding on the floor in +x, braked by D27 (mu_c = 0.4) and damped by D21,
+    # hopping over the floor's particles: at every record the floor's force is the
+    # reaction of all that brakes the grain, and while the floor pushes it, the friction
+    # drags the floor along the grain's sliding u_t by mu_c |f| (f the push per unit mass)
+    mu = 0.4
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.floor_length=0.5",
+                      "scene.wall_damping=0.23", f"scene.contact_friction={mu}"])
+    sim = lone_grain(cfg, (0.05, 0.6 * cfg.sph.d), (1.0, 0.0))
+    diag = Diagnostics(sim)
+    p = sim.parts
+    pair = np.zeros((p.capacity, 2))
+    g = np.array([sim.momentum.grav_x, sim.momentum.grav])
+    touching = 0
+    for _ in range(60):
+        for _ in range(25):
+            sim.step()
+        floor = diag.record()["force/floor"]
+        np.testing.assert_allclose(net_force(sim, grain_accelerations(sim)), -floor, rtol=0,
+                                   atol=1e-12)
+        i = int(np.flatnonzero(p.owned("id") == 0)[0])
+        assert p.nnb[i] == 0 and p.v[i, 0] > 0.1           # alone, still sliding
+        sim.momentum_pass(sim.nlist.fw, pair)
+        f = pair[i] - g
+        if np.hypot(*f) == 0.0:
+            continue
+        touching += 1
+        n = f / np.hypot(*f)
+        ut = p.v[i] - (p.v[i] @ n) * n
+        drag = floor + p.m[i] * f                      # the floor's force less the pair part
+        damping = [0.0, p.m[i] * min(0.23 * cfg.sph.cs / cfg.sph.d, 0.5 / sim.dt) * p.v[i, 1]]
+        expect = mu * p.m[i] * np.hypot(*f) * ut / np.hypot(*ut) + damping
+        np.testing.assert_allclose(drag, expect, rtol=1e-9, atol=1e-15)
+        assert drag[0] > 0.0
+    assert touching >= 10
 
 
 def test_a_column_at_rest_in_a_box_weighs_on_the_floor():

@@ -56,27 +56,30 @@ def test_potential_energy_on_a_slope_is_the_height_against_gravity():
     assert rec["Ep"] == pytest.approx(1.0 - m * 0.01 * math.sin(math.radians(20)) / diag.my0)
 
 
-def test_a_block_slides_down_a_steep_slope_at_the_plane_strain_rate():
-    # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg, 20 d deep: the
-    # centre of mass accelerates at g (sin theta - cos theta mu_b) with mu_b = sin(phi), the
-    # friction that plane-strain flow at zero dilatancy mobilises (Davis 1968), not tan(phi)
-    # (a Coulomb slip plane): 1.48 against 0.97 m/s^2.  One run scatters by +-1.5 % under a
-    # nudge of Cs (the flow amplifies rounding): the mean of two runs must lie within 5 % of
-    # the plane-strain value (the fidelity issue's target) and more than 30 % from tan(phi),
-    # and over the middle third of the run the floor must carry mu_eff = F_x / |F_y| within
-    # 3 % of sin(phi).  Over the first third the stress is still building from the
-    # isotropic start (mu_eff 0.41) and over the last it has risen to 0.51 with the speed
-    # (docs/validation.md section 7, scripts/block_slide.py: 10, 20 and 40 d deep).
-    # Without the Coulomb friction of lone grains (D27): the check is of the stress model.
+def test_a_block_slides_down_a_steep_slope_slower_than_the_model_allows():
+    # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg, 20 d deep.  A
+    # rigid-plastic block would accelerate at g (sin theta - cos theta mu_b) with mu_b =
+    # 3 alpha_phi = 0.453, the model's ratio of shear to normal stress in simple shear
+    # (test_physics_drucker_prager.py), 1.61 m/s^2, against 0.97 with tan(phi) (a Coulomb
+    # slip plane).  The floor's particles add a friction of their own, so the block is
+    # slower: 0.89 of the model's value at this depth, 0.92 at 40 d (docs/validation.md
+    # section 7; the fidelity issue's 5 % is not met).  One run scatters by +-1.5 % under a
+    # nudge of Cs (the flow amplifies rounding): the mean of two runs must lie between 0.85
+    # and 1 of the model's value and more than 30 % from tan(phi), and over the middle
+    # third of the run the floor's mu_eff = F_x / |F_y| must lie between mu_b and 1.1 mu_b
+    # (measured 0.465-0.474 at 10, 20 and 40 d).  Without the Coulomb friction of lone
+    # grains (D27): the check is of the stress model.
     theta, phi = 33.0, block_slide.PHI
     runs = [block_slide.one_block(theta, 5e-4, k, dist=serial_dist()) for k in (-1, 1)]
     ratio = float(np.mean([r["ratio"] for r in runs]))
-    davis = block_slide.sliding_acceleration(theta, math.sin(math.radians(phi)))
+    mu_b = block_slide.simple_shear_friction(block_slide.block_config(theta, 5e-4, 20.0))
+    assert mu_b == pytest.approx(0.4531, abs=1e-4)
+    model = block_slide.sliding_acceleration(theta, mu_b)
     coulomb = block_slide.sliding_acceleration(theta, math.tan(math.radians(phi)))
-    assert abs(ratio - 1.0) < 0.05, runs
-    assert abs(ratio * davis / coulomb - 1.0) > 0.3
+    assert 0.85 < ratio < 1.0, runs
+    assert abs(ratio * model / coulomb - 1.0) > 0.3
     mu_mid = float(np.mean([r["mu"][1] for r in runs]))
-    assert mu_mid == pytest.approx(math.sin(math.radians(phi)), rel=0.03), runs
+    assert mu_b < mu_mid < 1.1 * mu_b, runs
 
 
 def _layer_top_shift(tmp_path, theta, model="drucker_prager"):

@@ -28,6 +28,13 @@ class Component:
         read even when it is not, so that turning it off explicitly is no unused key.
     fields : tuple of str
         Per-particle fields it needs beyond :data:`psph.fields.CORE`.
+    wall_reaction : callable or None
+        For a body force that the walls exert (D21, D27): ``wall_reaction(sim, push, push_c,
+        wall, out, c)`` adds its reaction on one wall to ``out[c:c+2]``, for the walls'
+        force diagnostics (:meth:`psph.diagnostics.Diagnostics.measure`); ``push`` and
+        ``push_c`` are the owned particles' accelerations by every boundary particle and by
+        that wall's alone (each plus g), ``wall`` its number (:func:`psph.diagnostics.wall_of`;
+        -1 a named boundary).  None for the others.
 
     Parameters
     ----------
@@ -40,6 +47,7 @@ class Component:
     uses: tuple[str, ...] = ()
     switch: tuple[str, ...] = ()
     fields: tuple[str, ...] = ()
+    wall_reaction = None
 
     def __init__(self, cfg):
         self.cfg = cfg

@@ -37,6 +37,26 @@ KEYS = {
 
 
 @nb.njit(cache=True)
+def coulomb(fx, fy, ux, uy, mu, cap):
+    """The Coulomb friction acceleration (a_x, a_y) of a grain pushed with f = (fx, fy) per
+    unit mass while it slides at u = (ux, uy) (D27): with n = f/|f| and u_t = u - (u.n) n,
+    a_t = -min(mu |f|, cap |u_t|) u_t/|u_t|; (0, 0) where f or u_t is zero."""
+    f = math.sqrt(fx * fx + fy * fy)
+    if f == 0.0:
+        return 0.0, 0.0
+    nx = fx / f
+    ny = fy / f
+    un = ux * nx + uy * ny
+    tx = ux - un * nx
+    ty = uy - un * ny
+    ut = math.sqrt(tx * tx + ty * ty)
+    if ut == 0.0:
+        return 0.0, 0.0
+    a = min(mu * f, cap * ut)
+    return -a * tx / ut, -a * ty / ut
+
+
+@nb.njit(cache=True)
 def grain_friction(n_owned, kind, nnb, v, grav_x, grav_y, mu, dt, acc, most, offsets, nbr,
                    fw):
     """Add Coulomb friction to the acceleration of the grains with at most ``most`` granular
@@ -46,10 +66,10 @@ def grain_friction(n_owned, kind, nnb, v, grav_x, grav_y, mu, dt, acc, most, off
     so f = a - g is the walls' push on it per unit mass, and the sliding u is its velocity
     (the walls are at rest).  For 0 < ``nnb`` <= ``most``, f = a - g is its neighbours' push
     (grains and walls) and u is its velocity less the mean velocity of the list entries
-    inside h (``fw`` non-zero; boundary particles at rest), in list order.  With n = f/|f|
-    and u_t = u - (u.n) n, the grain gets a_t = -min(mu |f|, |u_t| / (2 dt)) u_t/|u_t|: the
-    cap lets one Verlet step (v^{n+1} = v^{n-1} + 2 dt a^n) stop the sliding but never
-    reverse it.  Returns the number of grains braked.
+    inside h (``fw`` non-zero; boundary particles at rest), in list order.  The grain gets
+    :func:`coulomb` with the cap 1/(2 dt), which lets one Verlet step
+    (v^{n+1} = v^{n-1} + 2 dt a^n) stop the sliding but never reverse it.  Returns the
+    number of grains braked.
     """
     cap = 0.5 / dt
     count = 0
@@ -58,12 +78,9 @@ def grain_friction(n_owned, kind, nnb, v, grav_x, grav_y, mu, dt, acc, most, off
             continue
         fx = acc[i, 0] - grav_x
         fy = acc[i, 1] - grav_y
-        f = math.sqrt(fx * fx + fy * fy)
-        if f == 0.0:
-            continue
         ux = v[i, 0]
         uy = v[i, 1]
-        if nnb[i] > 0:
+        if nnb[i] > 0 and (fx != 0.0 or fy != 0.0):
             # u_i less the mean velocity of the neighbours inside h (D28)
             sx = 0.0
             sy = 0.0
@@ -76,19 +93,41 @@ def grain_friction(n_owned, kind, nnb, v, grav_x, grav_y, mu, dt, acc, most, off
                     c += 1
             ux -= sx / c
             uy -= sy / c
-        nx = fx / f
-        ny = fy / f
-        un = ux * nx + uy * ny
-        tx = ux - un * nx
-        ty = uy - un * ny
-        ut = math.sqrt(tx * tx + ty * ty)
-        if ut == 0.0:
+        ax, ay = coulomb(fx, fy, ux, uy, mu, cap)
+        if ax == 0.0 and ay == 0.0:
             continue
-        a = min(mu * f, cap * ut)
-        acc[i, 0] -= a * tx / ut
-        acc[i, 1] -= a * ty / ut
+        acc[i, 0] += ax
+        acc[i, 1] += ay
         count += 1
     return count
+
+
+@nb.njit(cache=True)
+def wall_share(n_owned, kind, nnb, m, v, push, push_c, grav_x, grav_y, mu, dt, out, c):
+    """out[c:c+2] += the reaction on one wall of the friction of the lone grains (D27).
+
+    ``push`` is the acceleration of each owned grain by every boundary particle (plus g),
+    ``push_c`` by this wall's alone; a lone grain (``nnb`` = 0) braked by a_t
+    (:func:`coulomb`, as :func:`grain_friction` gives it for the same state) exerts
+    -m a_t on the walls that push it, shared in proportion to each wall's push along the
+    whole: ((push_c - g).f)/|f|^2, which adds up to 1 over the walls."""
+    cap = 0.5 / dt
+    fx_w = 0.0
+    fy_w = 0.0
+    for i in range(n_owned):
+        if kind[i] != 0 or nnb[i] != 0:
+            continue
+        fx = push[i, 0] - grav_x
+        fy = push[i, 1] - grav_y
+        ax, ay = coulomb(fx, fy, v[i, 0], v[i, 1], mu, cap)
+        if ax == 0.0 and ay == 0.0:
+            continue
+        share = ((push_c[i, 0] - grav_x) * fx + (push_c[i, 1] - grav_y) * fy) / \
+            (fx * fx + fy * fy)
+        fx_w -= m[i] * ax * share
+        fy_w -= m[i] * ay * share
+    out[c] += fx_w
+    out[c + 1] += fy_w
 
 
 class ContactFriction(Component):
@@ -119,3 +158,12 @@ class ContactFriction(Component):
         self.braked = grain_friction(p.n_owned, p.kind, p.nnb, p.v, mp.grav_x, mp.grav,
                                      self.prm, sim.dt, p.acc, self.most, nl.offsets, nl.nbr,
                                      nl.fw)
+
+    def wall_reaction(self, sim, push, push_c, wall, out, c) -> None:
+        """Add to ``out[c:c+2]`` the reaction of this step's friction of lone grains on one
+        wall (:func:`wall_share`): ``push`` the grains' acceleration by every boundary
+        particle, ``push_c`` by that wall's (each plus g); ``wall`` is unused (the share
+        follows the push)."""
+        p, mp = sim.parts, sim.momentum
+        wall_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, mp.grav_x, mp.grav,
+                   self.prm, sim.dt, out, c)

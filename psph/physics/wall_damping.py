@@ -42,6 +42,29 @@ def damp_normal(n_owned, kind, x, v, faces, reach, rate, dt, acc):
             acc[i, 0] -= k * v[i, 0]
 
 
+@nb.njit(cache=True)
+def wall_share(n_owned, kind, m, x, v, faces, reach, rate, dt, wall, out, c):
+    """out[c:c+2] += the reaction of the damping of :func:`damp_normal` on one wall: +m k u_n
+    of each grain it damps against that wall (``wall`` 0 the floor, 1 the left wall, 2 the
+    right; a grain within reach of both side walls is the left one's)."""
+    k = min(rate, 0.5 / dt)
+    fx = 0.0
+    fy = 0.0
+    for i in range(n_owned):
+        if kind[i] != 0:
+            continue
+        xi = x[i, 0]
+        yi = x[i, 1]
+        if wall == 0 and yi < reach and faces[0] <= xi <= faces[1]:
+            fy += m[i] * k * v[i, 1]
+        if wall > 0 and yi < faces[4]:
+            left = xi < faces[2] + reach
+            if (wall == 1 and left) or (wall == 2 and not left and xi > faces[3] - reach):
+                fx += m[i] * k * v[i, 0]
+    out[c] += fx
+    out[c + 1] += fy
+
+
 class WallDamping(Component):
     """Chosen when ``scene.wall_damping`` > 0: a body force on the grains touching a wall."""
 
@@ -65,3 +88,12 @@ class WallDamping(Component):
         damp_normal(p.n_owned, p.kind, p.x, p.v, sim.physics.faces.true_array, reach, rate,
                     sim.dt, p.acc)
 
+    def wall_reaction(self, sim, push, push_c, wall, out, c) -> None:
+        """Add to ``out[c:c+2]`` the reaction of the damping on wall number ``wall``
+        (:func:`wall_share`; nothing on a named boundary, which it does not damp)."""
+        if wall < 0:
+            return
+        p = sim.parts
+        reach, rate = self.prm
+        wall_share(p.n_owned, p.kind, p.m, p.x, p.v, sim.physics.faces.true_array, reach,
+                   rate, sim.dt, wall, out, c)
