@@ -111,3 +111,20 @@ def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp
     assert med["height"] > 0.95, med
     assert med["ek"] < 1e-2, med
     assert med["outside"] < 0.01, med
+
+
+def test_stress_noise_tells_a_smooth_deviator_from_an_alternating_one():
+    # scripts/stress_noise.py: on a hexagonal lattice, a deviator linear in y has each bulk
+    # grain equal to its six neighbours' mean (the shell is symmetric), one that alternates
+    # from row to row differs from it by 2/3 of the jump, as large as the field itself
+    import stress_noise
+    d = 1.0e-3
+    rows, cols = 12, 20
+    x = np.array([[(c + 0.5 * (r % 2)) * d, r * d * np.sqrt(3) / 2]
+                  for r in range(rows) for c in range(cols)])
+    p = np.full(len(x), 100.0)
+    n, rms, dev = stress_noise.noise(x, 30.0 + 1e3 * x[:, 1], p, 1.1 * d, 50.0)
+    assert n == (rows - 2) * (cols - 2) and dev < 1e-9 * rms
+    alt = np.where(np.round(x[:, 1] / (d * np.sqrt(3) / 2)) % 2 == 0, 40.0, 20.0)
+    n, rms, dev = stress_noise.noise(x, alt, p, 1.1 * d, 50.0)
+    assert dev == pytest.approx(2.0 / 3.0 * 20.0, rel=1e-9)
