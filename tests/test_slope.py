@@ -1,6 +1,6 @@
 """A tilted floor (scene.slope_deg): gravity turned in the scene's frame, the height against
-gravity in E_p, and a Drucker-Prager block sliding down a slope steeper than phi at the
-analytic acceleration of plane-strain flow (validation against an analytic answer)."""
+gravity in E_p, a Drucker-Prager block sliding down a slope steeper than phi against the analytic
+acceleration with the model's simple-shear friction, and layers at rest on gentle slopes."""
 import math
 import os
 import sys

@@ -81,7 +81,8 @@ def grain_friction(n_owned, kind, nnb, v, grav_x, grav_y, mu, dt, acc, most, off
         ux = v[i, 0]
         uy = v[i, 1]
         if nnb[i] > 0 and (fx != 0.0 or fy != 0.0):
-            # u_i less the mean velocity of the neighbours inside h (D28)
+            # u_i less the mean velocity of the neighbours inside h (D28); without a push
+            # there is no friction and no mean to take
             sx = 0.0
             sy = 0.0
             c = 0

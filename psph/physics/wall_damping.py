@@ -17,28 +17,40 @@ KEYS = {
 }
 
 
+@nb.njit(cache=True, inline="always")
+def touched_walls(xi, yi, faces, reach):
+    """Which walls a grain at (xi, yi) is within ``reach`` of: (the floor, as a bool; the side
+    wall, 0 none, 1 the left, 2 the right; a grain within reach of both is the left one's).
+    ``faces`` as :meth:`psph.physics.wall_faces.WallFaces.params` (floor x-range, left and
+    right faces, the walls' top)."""
+    floor = yi < reach and faces[0] <= xi <= faces[1]
+    side = 0
+    if yi < faces[4]:
+        if xi < faces[2] + reach:
+            side = 1
+        elif xi > faces[3] - reach:
+            side = 2
+    return floor, side
+
+
 @nb.njit(cache=True)
 def damp_normal(n_owned, kind, x, v, faces, reach, rate, dt, acc):
     """Damp the velocity normal to each wall face of the grains within ``reach`` of it (D21).
 
     A grain whose centre lies within ``reach`` = h - d/2 of a face (so that it has that
-    wall's first row of boundary particles, d/2 behind the face, in its support) gets
-    a_n -= min(rate |u_n|, |u_n| / (2 dt)) sign(u_n) for its velocity u_n normal to the face,
-    towards the wall or away from it.  The cap lets one Verlet step
-    (v^{n+1} = v^{n-1} + 2 dt a^n) stop the normal motion but never reverse it.  ``faces``
-    as :meth:`psph.physics.wall_faces.WallFaces.params` (floor x-range, left and right faces,
-    the walls' top).
+    wall's first row of boundary particles, d/2 behind the face, in its support;
+    :func:`touched_walls`) gets a_n -= min(rate |u_n|, |u_n| / (2 dt)) sign(u_n) for its
+    velocity u_n normal to the face, towards the wall or away from it.  The cap lets one
+    Verlet step (v^{n+1} = v^{n-1} + 2 dt a^n) stop the normal motion but never reverse it.
     """
-    cap = 0.5 / dt
-    k = min(rate, cap)
+    k = min(rate, 0.5 / dt)
     for i in range(n_owned):
         if kind[i] != 0:
             continue
-        xi = x[i, 0]
-        yi = x[i, 1]
-        if yi < reach and faces[0] <= xi <= faces[1]:
+        floor, side = touched_walls(x[i, 0], x[i, 1], faces, reach)
+        if floor:
             acc[i, 1] -= k * v[i, 1]
-        if yi < faces[4] and (xi < faces[2] + reach or xi > faces[3] - reach):
+        if side:
             acc[i, 0] -= k * v[i, 0]
 
 
@@ -46,21 +58,18 @@ def damp_normal(n_owned, kind, x, v, faces, reach, rate, dt, acc):
 def wall_share(n_owned, kind, m, x, v, faces, reach, rate, dt, wall, out, c):
     """out[c:c+2] += the reaction of the damping of :func:`damp_normal` on one wall: +m k u_n
     of each grain it damps against that wall (``wall`` 0 the floor, 1 the left wall, 2 the
-    right; a grain within reach of both side walls is the left one's)."""
+    right; :func:`touched_walls`)."""
     k = min(rate, 0.5 / dt)
     fx = 0.0
     fy = 0.0
     for i in range(n_owned):
         if kind[i] != 0:
             continue
-        xi = x[i, 0]
-        yi = x[i, 1]
-        if wall == 0 and yi < reach and faces[0] <= xi <= faces[1]:
+        floor, side = touched_walls(x[i, 0], x[i, 1], faces, reach)
+        if wall == 0 and floor:
             fy += m[i] * k * v[i, 1]
-        if wall > 0 and yi < faces[4]:
-            left = xi < faces[2] + reach
-            if (wall == 1 and left) or (wall == 2 and not left and xi > faces[3] - reach):
-                fx += m[i] * k * v[i, 0]
+        elif wall > 0 and side == wall:
+            fx += m[i] * k * v[i, 0]
     out[c] += fx
     out[c + 1] += fy
 
