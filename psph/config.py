@@ -101,6 +101,11 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                                    None, ("auto", "none", "strain", "all")),
         "alpha_visc": Key(0.01, float, "-", "Monaghan artificial viscosity a_mu", nonneg),
         "eps_visc": Key(0.001, float, "-", "artificial viscosity e_r", positive),
+        "nonaffine_visc": Key(0.0, float, "-",
+                              "viscosity zeta of the non-affine relative velocity of granular "
+                              "pairs (D29; nu = zeta Cs h; 0: off): damps the motion the "
+                              "velocity gradient does not see, not a uniform flow",
+                              lambda v: None if 0 <= v <= 0.5 else "must lie in [0, 0.5]"),
         "verlet_reset": Key(50, int, "-", "a first-order Verlet step every this many steps",
                             lambda v: None if v >= 2 else "must be >= 2"),
         "skin_over_d": Key(0.3, float, "-", "neighbour-list skin, in units of d",

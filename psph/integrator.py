@@ -36,12 +36,17 @@ PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "inte
 
 
 @nb.njit(cache=True)
-def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces, y_out):
+def verlet(n_owned, kind, x, v, vp, acc, accd, damp, xref, dt, first_order, faces, y_out):
     """Advance owned granular particles one step; return (max |v|, max |x - xref|, wall
     corrections).
 
     Verlet (Monaghan 2005): x^{n+1} = x^n + dt v^n + dt^2/2 a^n and
-    v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step.  Each
+    v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step.  With
+    ``damp``, the damping ``accd`` (D29) is added as a forward-Euler step to both levels:
+    x^{n+1} gains dt^2/2 a_d^n, v^{n+1} gains dt a_d^n, and the level kept, v^n, too (so
+    the mean of the two levels is damped at 1 - lambda dt while their difference, the
+    leapfrog's parasitic mode, is left alone: a damping force in the two-step leapfrog
+    itself would grow that mode by 1 + lambda dt a step).  Each
     particle is then kept inside the wall ``faces`` (D19, the array of
     :meth:`psph.physics.wall_faces.WallFaces.params`: floor x-range, left and right faces,
     the walls' top): a granular particle beyond one is mirrored back to the same depth
@@ -57,12 +62,21 @@ def verlet(n_owned, kind, x, v, vp, acc, xref, dt, first_order, faces, y_out):
         if kind[i] != 0:
             continue
         for c in range(2):
-            xn = x[i, c] + dt * v[i, c] + 0.5 * dt * dt * acc[i, c]
-            if first_order:
-                vn = v[i, c] + dt * acc[i, c]
+            if damp:
+                ad = accd[i, c]
+                xn = x[i, c] + dt * v[i, c] + 0.5 * dt * dt * (acc[i, c] + ad)
+                if first_order:
+                    vn = v[i, c] + dt * (acc[i, c] + ad)
+                else:
+                    vn = vp[i, c] + 2.0 * dt * acc[i, c] + dt * ad
+                vp[i, c] = v[i, c] + dt * ad
             else:
-                vn = vp[i, c] + 2.0 * dt * acc[i, c]
-            vp[i, c] = v[i, c]
+                xn = x[i, c] + dt * v[i, c] + 0.5 * dt * dt * acc[i, c]
+                if first_order:
+                    vn = v[i, c] + dt * acc[i, c]
+                else:
+                    vn = vp[i, c] + 2.0 * dt * acc[i, c]
+                vp[i, c] = v[i, c]
             v[i, c] = vn
             x[i, c] = xn
         # the wall faces (D19, psph.physics.wall_faces): mirrored back inside, velocity
@@ -158,14 +172,18 @@ class Simulation:
         self.h = cfg.h
         self.corr_strain = sph.gradient_correction in ("strain", "all")
         self.momentum = ops.Momentum(self.h, sph.gradient_correction == "all", sph.alpha_visc,
-                                     sph.cs, sph.eps_visc, cfg.gravity[1], cfg.gravity[0])
+                                     sph.cs, sph.eps_visc, cfg.gravity[1], cfg.gravity[0],
+                                     4.0 * sph.nonaffine_visc * sph.cs * self.h)
         self.skin = sph.skin_over_d * sph.d
         # ghosts must carry correct positions out to 3h from the strip (density of the
         # neighbours' neighbours), plus the skin the lists tolerate
         self.halo_width = cfg.halo_width
         self.nlist = NeighbourList(self.h + self.skin)
         #: partial sums of the pair-once momentum pass (grown with the particle arrays)
-        self._sums = np.zeros((0, 4))
+        self._sums = np.zeros((0, 6))
+        #: the non-affine viscosity's damping of the owned particles (D29), and whether on
+        self._accd = np.zeros((0, 2))
+        self.damp = sph.nonaffine_visc > 0.0
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
         self.n_rebuilds = 0
@@ -304,13 +322,14 @@ class Simulation:
         p, nl = self.parts, self.nlist
         if not once:
             ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind,
-                             p.minv, nl.offsets, nl.nbr, fw, self.momentum, acc)
+                             p.minv, nl.offsets, nl.nbr, fw, self.momentum, acc, p.grad)
             return
         if self._sums.shape[0] < p.n:
-            self._sums = np.zeros((p.capacity, 4))
+            self._sums = np.zeros((p.capacity, 6))
+            self._accd = np.zeros((p.capacity, 2))
         ops.momentum(p.n, p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
                      nl.offsets, nl.nbr, fw, nl.by_id, nl.first_up, self.momentum, self._sums,
-                     acc)
+                     acc, p.grad, self._accd)
 
     def step(self) -> None:
         """Advance one time step."""
@@ -319,7 +338,8 @@ class Simulation:
         self.compute_forces()
         dt = self.dt
         first = self.step_count % self.cfg.sph.verlet_reset == 0
-        vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, p.xref, dt, first,
+        vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, self._accd,
+                                  self.damp, p.xref, dt, first,
                                   self.walls, self.y_leave)
         self.physics.density.integrate(self, dt, first)
         self.wall_hits += hits

@@ -31,8 +31,8 @@ from .kernels import GradientKernel, dw, fw_f_q2, w_f, w_f_q2
 
 class Momentum(NamedTuple):
     """Constants of :func:`acceleration`: support h, whether the corrected gradient is used,
-    Monaghan's a_mu, Cs and e_r, and gravity's components in the scene's frame (x along
-    the floor: non-zero on a slope)."""
+    Monaghan's a_mu, Cs and e_r, gravity's components in the scene's frame (x along
+    the floor: non-zero on a slope), and 4 nu of the non-affine viscosity (D29; 0: off)."""
 
     h: float
     corr: bool
@@ -41,6 +41,7 @@ class Momentum(NamedTuple):
     eps_visc: float
     grav: float
     grav_x: float = 0.0
+    nonaffine: float = 0.0
 
 
 @nb.njit(cache=True)
@@ -277,42 +278,74 @@ def pair_force(f, dx, dy, dvx, dvy, txx, tyy, txy, mxx, myy, mxy, corr, rsum, eh
     return fx, fy, q, cgx, cgy
 
 
-def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, mp, acc):
+@nb.njit(cache=True, inline="always")
+def nonaffine_term(f, dx, dy, dvx, dvy, lxx, lxy, lyx, lyy, nu4, rsum):
+    """The non-affine viscosity of a granular pair (D29), per unit m_j: 4 nu (W'/r) du / rsum
+    with du = u_ij - (L_i + L_j) x_ij / 2, from f = W'(r)/r, x_ij, u_ij, L_i + L_j and
+    rho_i + rho_j.  du is zero for any uniform velocity gradient, rotation included, and
+    changes sign with (i, j), so the pair's terms cancel; zero where it would not
+    dissipate."""
+    ux = dvx - 0.5 * (lxx * dx + lxy * dy)
+    uy = dvy - 0.5 * (lyx * dx + lyy * dy)
+    # the pair's power is 4 nu m_i m_j (W'/r) du.u_ij / rsum: only where du.u_ij > 0 does it
+    # dissipate (where M^-1 is ill-conditioned, at a lone pair, (L_i + L_j) x_ij / 2 can
+    # exceed u_ij and du turn against it), so the term is dropped elsewhere
+    if ux * dvx + uy * dvy <= 0.0:
+        return 0.0, 0.0
+    c = nu4 * f / rsum
+    return c * ux, c * uy
+
+
+def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, mp, acc,
+                 grad=None, accd=None):
     """Momentum (18) as resolved: du_i/dt = sum_j S_j (sigma_i + sigma_j)/rho_i . G_ij
     - sum_j m_j Pi_ij G_ij + g, with G_ij = grad W_ij, or (M_i^-1 + M_j^-1)/2 grad W_ij
     with ``corr`` (both antisymmetric in i, j, so pair forces cancel).
 
     Pi_ij = -a_mu Cs mu_ij / rho_bar_ij, mu_ij = h u_ij.x_ij / (r^2 + e_r h^2), only on
-    approach (u_ij.x_ij < 0).  Written for owned granular particles; others get zero.
+    approach (u_ij.x_ij < 0).  With ``mp.nonaffine`` (D29), the granular pairs' damping
+    sum_j 4 nu m_j (W'/r)_ij du_ij / (rho_i + rho_j), du_ij = u_ij - (L_i + L_j) x_ij / 2
+    from the velocity gradients ``grad`` (required then), goes to ``accd`` (n_owned, 2).
+    Written for owned granular particles; others get zero.
     ``mp`` is the :class:`Momentum` record.  Over the full rows of the owned particles:
     the wall-force diagnostics (which select a wall's entries of the granular rows) and the
     tests; the step visits each pair once (:func:`momentum`), to the same bits.
     """
     rows = np.arange(n_owned, dtype=np.int64)
+    if grad is None:
+        if mp.nonaffine != 0.0:
+            raise ValueError("acceleration: the non-affine viscosity needs grad")
+        grad = np.zeros((len(x), 4))
+    if accd is None:
+        accd = np.zeros((n_owned, 2))
     momentum(n_owned, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, rows,
-             offsets, mp, np.zeros((n_owned, 4)), acc, False)
+             offsets, mp, np.zeros((n_owned, 6)), acc, grad, accd, False)
 
 
 @nb.njit(cache=True)
 def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, order, start,
-             mp, sums, acc, once=True):
+             mp, sums, acc, grad, accd, once=True):
     """:func:`acceleration` with each pair visited once.
 
     The rows of all ``n`` particles held are taken in ``order`` (ascending global id), each
     from entry ``start[i]`` (its first neighbour of a higher id) on; a pair's terms
     (:func:`pair_force`) are computed once, with the lower id as i, and added to i and, with
     the opposite sign and the other's S and m, to j, through the partial sums ``sums``
-    (n, 4).  A particle thus receives its terms in ascending neighbour id, from the lower
+    (n, 6).  A particle thus receives its terms in ascending neighbour id, from the lower
     ids' rows and then its own: the order and the bits of its full row, so the result does
     not depend on the decomposition.  Sums of ghosts and boundary particles are formed and
     dropped; a boundary row passes terms to its granular neighbours only.  With ``once``
-    False: the rows ``order`` whole (``start`` = ``offsets``), nothing passed on.
+    False: the rows ``order`` whole (``start`` = ``offsets``), nothing passed on.  The
+    non-affine viscosity (D29, with ``mp.nonaffine``) goes to ``accd``, not ``acc``: the
+    integrator applies it as a damping (:func:`psph.integrator.verlet`).
     """
     corr = mp.corr
     eh2 = mp.eps_visc * mp.h * mp.h
     acs_h = mp.alpha_visc * mp.cs * mp.h
+    nu4 = mp.nonaffine
+    nc = 6 if nu4 != 0.0 else 4
     for i in range(n):
-        for c in range(4):
+        for c in range(nc):
             sums[i, c] = 0.0
     for r in range(len(order)):
         i = order[r]
@@ -335,6 +368,8 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
         ay = sums[i, 1]
         vx = sums[i, 2]
         vy = sums[i, 3]
+        dampx = sums[i, 4] if nu4 != 0.0 else 0.0
+        dampy = sums[i, 5] if nu4 != 0.0 else 0.0
         for k in range(start[i], offsets[i + 1]):
             f = fw[k]
             j = nbr[k]
@@ -350,12 +385,23 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
             if q != 0.0:
                 vx += (m[j] * q) * cgx
                 vy += (m[j] * q) * cgy
+            na = nu4 != 0.0 and kind[i] == 0 and kind[j] == 0
+            if na:
+                ux, uy = nonaffine_term(f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0],
+                                        vyi - v[j, 1], grad[i, 0] + grad[j, 0],
+                                        grad[i, 1] + grad[j, 1], grad[i, 2] + grad[j, 2],
+                                        grad[i, 3] + grad[j, 3], nu4, rhoi + rho[j])
+                dampx += m[j] * ux
+                dampy += m[j] * uy
             if once:
                 sums[j, 0] -= vol[i] * fx
                 sums[j, 1] -= vol[i] * fy
                 if q != 0.0:
                     sums[j, 2] -= (m[i] * q) * cgx
                     sums[j, 3] -= (m[i] * q) * cgy
+                if na:
+                    sums[j, 4] -= m[i] * ux
+                    sums[j, 5] -= m[i] * uy
         if i < n_owned:
             if kind[i] == 0:
                 acc[i, 0] = ax / rhoi + vx + mp.grav_x
@@ -363,6 +409,9 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
             else:
                 acc[i, 0] = 0.0
                 acc[i, 1] = 0.0
+            if nu4 != 0.0:
+                accd[i, 0] = dampx
+                accd[i, 1] = dampy
 
 
 @nb.njit(cache=True)

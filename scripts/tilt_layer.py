@@ -9,7 +9,8 @@ first settles on a level floor for t_b = 2. The floor is then tilted by ``--step
 every ``--per`` t_b up to ``--theta``, as on a tilting table: each stage restarts from the
 last snapshot of the one before with the slope turned (the state is carried bitwise; only
 ``scene.slope_deg`` changes). At ``--theta`` it is held for ``--hold`` t_b. Prints the
-largest displacement of the top row while tilting and while held, in units of d.
+largest displacement of the top row in each tilting stage, while tilting and while held,
+in units of d.
 """
 import argparse
 import os
@@ -71,6 +72,9 @@ def main() -> None:
         dx[:, 0] = (dx[:, 0] + 0.5 * cfg.period) % cfg.period - 0.5 * cfg.period
         return np.hypot(dx[top, 0], dx[top, 1]).max() / cfg.sph.d
 
+    steps = ", ".join(f"{stages[k][0]:g}: {moved(marks[k - 1], marks[k]):.3f}"
+                      for k in range(1, len(marks) - 1))
+    print(f"the top row's largest move in each tilting stage (deg: d): {steps}")
     print(f"tilted to {a.theta} deg by {a.step} deg every t_b {a.per}: the top row moved "
           f"{moved(marks[0], marks[-2]):.3f} d while tilting, {moved(marks[-2], marks[-1]):.3f} d "
           f"while held for t_b {a.hold}")

@@ -121,3 +121,27 @@ def test_side_walls_shorten_the_runout(small_cfg):
         ep[width] = (m * x[:, 1]).sum() / (m * y0).sum()
     assert front[0.01] < front[0.0] - 2 * 2.5e-3
     assert ep[0.01] > ep[0.0]
+
+
+def test_a_damping_given_to_both_verlet_levels_decays_without_the_parasitic_mode():
+    # D29's damping a_d = -lambda u applied as a forward-Euler step to both levels decays
+    # the velocity as (1 - lambda dt)^n; the same term put in the leapfrog's acceleration
+    # grows the parasitic mode by about 1 + lambda dt a step
+    from psph.integrator import verlet
+    lam_dt, steps = 0.2, 40
+    faces = np.array([-1e9, 1e9, -1e9, 1e9, -1e9])
+    out = {}
+    for damp in (True, False):
+        x, v, vp = np.zeros((1, 2)), np.array([[1.0, 0.0]]), np.array([[1.0, 0.0]])
+        acc, accd = np.zeros((1, 2)), np.zeros((1, 2))
+        for k in range(steps):
+            a = -lam_dt * v
+            if damp:
+                accd[:] = a
+            else:
+                acc[:] = a
+            verlet(1, np.zeros(1, np.int8), x, v, vp, acc, accd, damp, np.zeros((1, 2)), 1.0,
+                   k == 0, faces, -np.inf)
+        out[damp] = abs(v[0, 0])
+    assert out[True] == pytest.approx((1 - lam_dt) ** steps, rel=1e-12)
+    assert out[False] > 10.0

@@ -80,27 +80,46 @@ def test_drucker_prager_with_dilatancy_is_decomposition_independent():
     assert ref["ed"].max() > 0.0 and dist.comm.allreduce(par.n_rebuilds) > dist.size
 
 
-@pytest.mark.mpi(min_size=2)
-def test_friction_of_grains_with_few_neighbours_is_decomposition_independent():
-    # D28 reads the neighbours' velocities, ghosts' among them, in list order
+def _stepped_alike(extra, probe):
+    """The default collapse with ``extra`` overrides, stepped STEPS/2 on all ranks and on
+    one: asserts the owned fields agree bitwise by id; returns the largest of
+    ``probe(serial simulation)`` over the steps and the parallel simulation."""
     from mpi4py import MPI
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "parallel.rebalance_threshold=1.002",
-                      "scene.contact_friction_neighbours=3"])
+                      *extra])
     dist = Distributor(MPI.COMM_WORLD)
     par = Simulation(cfg, dist, *initial_share(cfg, dist))
     sc = scene.build(cfg)
     ser = Simulation(cfg, serial_dist(), sc.ids, sc.kind, sc.values)
-    braked = 0
+    seen = 0.0
     for _ in range(STEPS // 2):
         par.step()
         ser.step()
-        braked += ser.physics.body_forces[0].braked
+        seen = max(seen, probe(ser))
     got = dist.gather_owned(par.parts, ("id",) + FIELDS)
     ref = serial_dist().gather_owned(ser.parts, ("id",) + FIELDS)
     a, b = np.argsort(got["id"]), np.argsort(ref["id"])
     for f in FIELDS:
         assert np.array_equal(got[f][a], ref[f][b]), f"{f} differs"
-    assert braked > 0 and dist.comm.allreduce(par.n_rebuilds) > dist.size
+    assert dist.comm.allreduce(par.n_rebuilds) > dist.size
+    return seen, par
+
+
+@pytest.mark.mpi(min_size=2)
+def test_friction_of_grains_with_few_neighbours_is_decomposition_independent():
+    # D28 reads the neighbours' velocities, ghosts' among them, in list order
+    braked, _ = _stepped_alike(["scene.contact_friction_neighbours=3"],
+                               lambda ser: ser.physics.body_forces[0].braked)
+    assert braked > 0
+
+
+@pytest.mark.mpi(min_size=2)
+def test_the_non_affine_viscosity_is_decomposition_independent():
+    # D29 reads the ghosts' velocity gradients and passes each pair's damping to both sides
+    damped, _ = _stepped_alike(
+        ["sph.nonaffine_visc=0.1"],
+        lambda ser: float(np.abs(ser._accd[:ser.parts.n_owned]).max()))
+    assert damped > 0.0
 
 
 @pytest.mark.mpi(min_size=2)

@@ -184,21 +184,25 @@ def _shuffled_state(seed, corr, fuse_corr=False):
     return x, v, m, rho, p, s, kind, minv, nl, h, grad
 
 
-@pytest.mark.parametrize("corr", [False, True])
-def test_each_pair_once_gives_the_full_rows_to_the_bit(corr):
+@pytest.mark.parametrize("corr,nonaffine", [(False, 0.0), (True, 0.0), (True, 0.8)])
+def test_each_pair_once_gives_the_full_rows_to_the_bit(corr, nonaffine):
     # the pair-once sweep adds each particle's terms in ascending neighbour id, as its full
     # row does, and computes a pair's terms so that both sides get the same bits: the two
-    # momentum sums agree exactly, whatever the storage order
-    x, v, m, rho, p, s, kind, minv, nl, h, _ = _shuffled_state(3, corr)
+    # momentum sums agree exactly, whatever the storage order (with D29's term too)
+    x, v, m, rho, p, s, kind, minv, nl, h, grad = _shuffled_state(3, corr)
     n = len(x)
     n_owned = 3 * n // 4
-    mp = ops.Momentum(h, corr, 0.5, 20.0, 0.001, -9.81, 0.3)
+    mp = ops.Momentum(h, corr, 0.5, 20.0, 0.001, -9.81, 0.3, nonaffine)
     full, once = np.zeros((n, 2)), np.full((n, 2), np.nan)
+    dfull, donce = np.zeros((n_owned, 2)), np.full((n, 2), np.nan)
     ops.acceleration(n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
-                     nl.fw, mp, full)
+                     nl.fw, mp, full, grad, dfull)
     ops.momentum(n, n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
-                 nl.fw, nl.by_id, nl.first_up, mp, np.zeros((n, 4)), once)
+                 nl.fw, nl.by_id, nl.first_up, mp, np.zeros((n, 6)), once, grad, donce)
     assert np.array_equal(once[:n_owned], full[:n_owned])
+    if nonaffine:
+        assert np.array_equal(donce[:n_owned], dfull)
+        assert np.abs(dfull[kind[:n_owned] == 0]).max() > 0.05
     assert np.all(once[:n_owned][kind[:n_owned] != 0] == 0.0)
     assert np.abs(full[:n_owned][kind[:n_owned] == 0]).max() > 1.0
 
@@ -218,3 +222,68 @@ def test_the_gradient_summed_in_the_pair_pass_is_the_gradient_pass_to_the_bit(co
     g = kind == 0
     assert np.array_equal(fused[g], own[g])
     assert np.abs(own[g]).max() > 0.01
+
+
+def _damping(x, v, grad, nu4=1.0, h_over_d=1.1):
+    """D29's damping (accd) of every particle of a granular cloud, over the full rows."""
+    n = len(x)
+    h, cf, cg, m, nl = setup(x, h_over_d, v=v)
+    rho = np.full(n, RHO0)
+    mp = ops.Momentum(h, False, 0.0, 20.0, 0.001, 0.0, 0.0, nu4)
+    acc, accd = np.zeros((n, 2)), np.zeros((n, 2))
+    ops.acceleration(n, x, v, m, rho, m / rho, np.zeros(n), np.zeros((n, 3)),
+                     np.zeros(n, np.int8), np.zeros((n, 3)), nl.offsets, nl.nbr, nl.fw, mp, acc,
+                     grad, accd)
+    return m, accd
+
+
+def test_the_non_affine_viscosity_leaves_any_uniform_velocity_gradient_alone():
+    # D29: du_ij = u_ij - (L_i + L_j) x_ij / 2 vanishes for u = L x (shear, stretch and
+    # rotation), whatever the particles' arrangement
+    x = lattice_cloud(12, 12, D, "hex", jitter=0.15, seed=5)
+    lmat = np.array([[0.3, 1.7], [-0.9, -0.4]])
+    v = x @ lmat.T
+    grad = np.tile(lmat.reshape(4), (len(x), 1))
+    _, accd = _damping(x, v, grad)
+    _, ref = _damping(x, v + np.array([[0.0, 1.0]]) * x[:, :1] * 0.5, grad)
+    assert np.abs(accd).max() < 1e-10 * np.abs(ref).max()
+    assert np.abs(ref).max() > 1e-3
+
+
+def test_the_non_affine_viscosity_damps_the_odd_even_shear_mode():
+    # rows sliding alternately left and right: the central-difference velocity gradient is
+    # blind to it (L = 0 in the bulk), D29 is not: every bulk particle is pushed against its
+    # own row's velocity
+    x = lattice_cloud(12, 12, D, "hex")
+    row = np.floor(x[:, 1] / (D * np.sqrt(3.0) / 2.0)).astype(int)
+    v = np.zeros_like(x)
+    v[:, 0] = np.where(row % 2 == 0, 0.01, -0.01)
+    h, cf, cg, m, nl = setup(x, v=v)
+    grad = np.zeros((len(x), 4))
+    ops.pair_pass(len(x), x, v, m, np.zeros(len(x), np.int8), nl.offsets, nl.nbr,
+                  KernelParams(h, cf, cf, 1), True, False, nl.w, nl.fw, np.zeros(len(x)),
+                  nl.drho, nl.nnb, m / RHO0, True, False, grad, np.zeros((len(x), 3)))
+    bulk = interior(x, 2.5 * D)
+    assert np.abs(grad[bulk]).max() < 1e-12
+    _, accd = _damping(x, v, grad)
+    assert np.all(accd[bulk, 0] * v[bulk, 0] < 0.0)
+
+
+def test_the_non_affine_viscosity_conserves_momentum_and_never_adds_energy():
+    # a random state, lone pairs at the edges among it: the pairs' terms cancel, and the
+    # power sum_i m_i accd_i . u_i is never positive (a pair that would gain is left out)
+    x = lattice_cloud(10, 10, D, "hex", jitter=0.35, seed=9)
+    rng = np.random.default_rng(9)
+    v = rng.normal(size=x.shape)
+    h, cf, cg, m, nl = setup(x, v=v)
+    grad = np.zeros((len(x), 4))
+    ops.pair_pass(len(x), x, v, m, np.zeros(len(x), np.int8), nl.offsets, nl.nbr,
+                  KernelParams(h, cf, cf, 1), True, False, nl.w, nl.fw, np.zeros(len(x)),
+                  nl.drho, nl.nnb, m / RHO0, True, True, grad, np.zeros((len(x), 3)))
+    m, accd = _damping(x, v, grad)
+    assert np.abs((m[:, None] * accd).sum(axis=0)).max() < 1e-12 * np.abs(m[:, None] * accd).sum()
+    power = float((m[:, None] * accd * v).sum())
+    assert power < 0.0
+    # the gradient inflated (as at a lone pair with an ill-conditioned M): still no gain
+    _, accd3 = _damping(x, v, 3.0 * grad)
+    assert float((m[:, None] * accd3 * v).sum()) <= 0.0
