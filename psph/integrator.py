@@ -180,7 +180,7 @@ class Simulation:
         self.halo_width = cfg.halo_width
         self.nlist = NeighbourList(self.h + self.skin)
         #: partial sums of the pair-once momentum pass (grown with the particle arrays)
-        self._sums = np.zeros((0, 6))
+        self._sums = np.zeros((0, 4))
         #: the non-affine viscosity's damping of the owned particles (D29), and whether on
         self._accd = np.zeros((0, 2))
         self.damp = sph.nonaffine_visc > 0.0
@@ -325,7 +325,7 @@ class Simulation:
                              p.minv, nl.offsets, nl.nbr, fw, self.momentum, acc, p.grad)
             return
         if self._sums.shape[0] < p.n:
-            self._sums = np.zeros((p.capacity, 6))
+            self._sums = np.zeros((p.capacity, 4))
             self._accd = np.zeros((p.capacity, 2))
         ops.momentum(p.n, p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
                      nl.offsets, nl.nbr, fw, nl.by_id, nl.first_up, self.momentum, self._sums,

@@ -319,7 +319,7 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
     if accd is None:
         accd = np.zeros((n_owned, 2))
     momentum(n_owned, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, rows,
-             offsets, mp, np.zeros((n_owned, 6)), acc, grad, accd, False)
+             offsets, mp, np.zeros((n_owned, 4)), acc, grad, accd, False)
 
 
 @nb.njit(cache=True)
@@ -331,22 +331,25 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
     from entry ``start[i]`` (its first neighbour of a higher id) on; a pair's terms
     (:func:`pair_force`) are computed once, with the lower id as i, and added to i and, with
     the opposite sign and the other's S and m, to j, through the partial sums ``sums``
-    (n, 6).  A particle thus receives its terms in ascending neighbour id, from the lower
+    (n, 4).  A particle thus receives its terms in ascending neighbour id, from the lower
     ids' rows and then its own: the order and the bits of its full row, so the result does
     not depend on the decomposition.  Sums of ghosts and boundary particles are formed and
     dropped; a boundary row passes terms to its granular neighbours only.  With ``once``
     False: the rows ``order`` whole (``start`` = ``offsets``), nothing passed on.  The
-    non-affine viscosity (D29, with ``mp.nonaffine``) goes to ``accd``, not ``acc``: the
-    integrator applies it as a damping (:func:`psph.integrator.verlet`).
+    non-affine viscosity (D29, with ``mp.nonaffine``) goes to ``accd`` (n, 2), not ``acc``
+    (the integrator applies it as a damping, :func:`psph.integrator.verlet`); ``accd`` also
+    holds its partial sums until a row is reached.
     """
     corr = mp.corr
     eh2 = mp.eps_visc * mp.h * mp.h
     acs_h = mp.alpha_visc * mp.cs * mp.h
     nu4 = mp.nonaffine
-    nc = 6 if nu4 != 0.0 else 4
     for i in range(n):
-        for c in range(nc):
+        for c in range(4):
             sums[i, c] = 0.0
+        if nu4 != 0.0:
+            accd[i, 0] = 0.0
+            accd[i, 1] = 0.0
     for r in range(len(order)):
         i = order[r]
         if kind[i] != 0 and not once:
@@ -368,8 +371,8 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
         ay = sums[i, 1]
         vx = sums[i, 2]
         vy = sums[i, 3]
-        dampx = sums[i, 4] if nu4 != 0.0 else 0.0
-        dampy = sums[i, 5] if nu4 != 0.0 else 0.0
+        dampx = accd[i, 0] if nu4 != 0.0 else 0.0
+        dampy = accd[i, 1] if nu4 != 0.0 else 0.0
         for k in range(start[i], offsets[i + 1]):
             f = fw[k]
             j = nbr[k]
@@ -400,8 +403,8 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
                     sums[j, 2] -= (m[i] * q) * cgx
                     sums[j, 3] -= (m[i] * q) * cgy
                 if na:
-                    sums[j, 4] -= m[i] * ux
-                    sums[j, 5] -= m[i] * uy
+                    accd[j, 0] -= m[i] * ux
+                    accd[j, 1] -= m[i] * uy
         if i < n_owned:
             if kind[i] == 0:
                 acc[i, 0] = ax / rhoi + vx + mp.grav_x

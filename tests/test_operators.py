@@ -198,7 +198,7 @@ def test_each_pair_once_gives_the_full_rows_to_the_bit(corr, nonaffine):
     ops.acceleration(n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
                      nl.fw, mp, full, grad, dfull)
     ops.momentum(n, n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
-                 nl.fw, nl.by_id, nl.first_up, mp, np.zeros((n, 6)), once, grad, donce)
+                 nl.fw, nl.by_id, nl.first_up, mp, np.zeros((n, 4)), once, grad, donce)
     assert np.array_equal(once[:n_owned], full[:n_owned])
     if nonaffine:
         assert np.array_equal(donce[:n_owned], dfull)
