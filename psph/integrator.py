@@ -62,21 +62,13 @@ def verlet(n_owned, kind, x, v, vp, acc, accd, damp, xref, dt, first_order, face
         if kind[i] != 0:
             continue
         for c in range(2):
-            if damp:
-                ad = accd[i, c]
-                xn = x[i, c] + dt * v[i, c] + 0.5 * dt * dt * (acc[i, c] + ad)
-                if first_order:
-                    vn = v[i, c] + dt * (acc[i, c] + ad)
-                else:
-                    vn = vp[i, c] + 2.0 * dt * acc[i, c] + dt * ad
-                vp[i, c] = v[i, c] + dt * ad
+            ad = accd[i, c] if damp else 0.0
+            xn = x[i, c] + dt * v[i, c] + 0.5 * dt * dt * (acc[i, c] + ad)
+            if first_order:
+                vn = v[i, c] + dt * (acc[i, c] + ad)
             else:
-                xn = x[i, c] + dt * v[i, c] + 0.5 * dt * dt * acc[i, c]
-                if first_order:
-                    vn = v[i, c] + dt * acc[i, c]
-                else:
-                    vn = vp[i, c] + 2.0 * dt * acc[i, c]
-                vp[i, c] = v[i, c]
+                vn = vp[i, c] + 2.0 * dt * acc[i, c] + dt * ad
+            vp[i, c] = v[i, c] + dt * ad
             v[i, c] = vn
             x[i, c] = xn
         # the wall faces (D19, psph.physics.wall_faces): mirrored back inside, velocity
@@ -181,9 +173,8 @@ class Simulation:
         self.nlist = NeighbourList(self.h + self.skin)
         #: partial sums of the pair-once momentum pass (grown with the particle arrays)
         self._sums = np.zeros((0, 4))
-        #: the non-affine viscosity's damping of the owned particles (D29), and whether on
+        #: the non-affine viscosity's damping (D29) and its partial sums
         self._accd = np.zeros((0, 2))
-        self.damp = sph.nonaffine_visc > 0.0
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
         self.n_rebuilds = 0
@@ -339,7 +330,7 @@ class Simulation:
         dt = self.dt
         first = self.step_count % self.cfg.sph.verlet_reset == 0
         vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, self._accd,
-                                  self.damp, p.xref, dt, first,
+                                  self.momentum.nonaffine != 0.0, p.xref, dt, first,
                                   self.walls, self.y_leave)
         self.physics.density.integrate(self, dt, first)
         self.wall_hits += hits
