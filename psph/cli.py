@@ -11,11 +11,15 @@ import sys
 
 #: The built-in default scene: the paper's column (geometry, kernel) at a coarser resolution
 #: and a softer sound speed, with the schema's recommended stress model, mu(I) with the
-#: strain-rate correction (docs/validation.md §6), run to t_b = 6, by which the sand has come
-#: to rest (E_k below 1e-3 of its peak).  About a minute on one core (60 s measured).
-#: run/paper_column.toml holds the paper's settings and its hypoplastic model as printed.
+#: strain-rate correction, and its contact laws (D27, D30; docs/validation.md §6), run to
+#: t_b = 6, by which the sand has come to rest (E_k below 1e-3 of its peak).  It adds the
+#: non-affine viscosity (D29) at zeta = 0.02, which stops the deposit's surface avalanche by
+#: t_b = 4; the schema leaves D29 off, since it moves the failure line of Bui et al.'s rod
+#: collapse (run/bui2008.toml) 13-17 deg from the measured (docs/model.md, D29).  About a
+#: minute and a half on one core.  run/paper_column.toml holds the paper's settings and its
+#: hypoplastic model as printed.
 DEFAULT_SCENE = {
-    "sph": {"d": 1.4e-3, "cs": 60.0},
+    "sph": {"d": 1.4e-3, "cs": 60.0, "nonaffine_visc": 0.02},
     "time": {"tb_end": 6.0},
 }
 

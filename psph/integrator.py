@@ -42,7 +42,7 @@ def verlet(n_owned, kind, x, v, vp, acc, accd, damp, xref, dt, first_order, face
 
     Verlet (Monaghan 2005): x^{n+1} = x^n + dt v^n + dt^2/2 a^n and
     v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step.  With
-    ``damp``, the damping ``accd`` (D29) is added as a forward-Euler step to both levels:
+    ``damp``, the damping ``accd`` (D29, D30) is added as a forward-Euler step to both levels:
     x^{n+1} gains dt^2/2 a_d^n, v^{n+1} gains dt a_d^n, and the level kept, v^n, too (so
     the mean of the two levels is damped at 1 - lambda dt while their difference, the
     leapfrog's parasitic mode, is left alone: a damping force in the two-step leapfrog
@@ -173,8 +173,11 @@ class Simulation:
         self.nlist = NeighbourList(self.h + self.skin)
         #: partial sums of the pair-once momentum pass (grown with the particle arrays)
         self._sums = np.zeros((0, 4))
-        #: the non-affine viscosity's damping (D29) and its partial sums
-        self._accd = np.zeros((0, 2))
+        #: the damping of the step, applied to both Verlet levels: the non-affine
+        #: viscosity's (D29, with its partial sums) and the contact damping's (D30)
+        self.accd = np.zeros((0, 2))
+        #: whether any damping is on (else ``accd`` is never read)
+        self.damped = self.momentum.nonaffine != 0.0 or any(f.damping for f in ph.body_forces)
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
         self.n_rebuilds = 0
@@ -317,10 +320,10 @@ class Simulation:
             return
         if self._sums.shape[0] < p.n:
             self._sums = np.zeros((p.capacity, 4))
-            self._accd = np.zeros((p.capacity, 2))
+            self.accd = np.zeros((p.capacity, 2))
         ops.momentum(p.n, p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
                      nl.offsets, nl.nbr, fw, nl.by_id, nl.first_up, self.momentum, self._sums,
-                     acc, p.grad, self._accd)
+                     acc, p.grad, self.accd)
 
     def step(self) -> None:
         """Advance one time step."""
@@ -329,8 +332,8 @@ class Simulation:
         self.compute_forces()
         dt = self.dt
         first = self.step_count % self.cfg.sph.verlet_reset == 0
-        vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, self._accd,
-                                  self.momentum.nonaffine != 0.0, p.xref, dt, first,
+        vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, self.accd,
+                                  self.damped, p.xref, dt, first,
                                   self.walls, self.y_leave)
         self.physics.density.integrate(self, dt, first)
         self.wall_hits += hits

@@ -38,14 +38,18 @@ def test_force_datasets_follow_the_walls_of_the_scene():
 
 def grain_accelerations(sim):
     """The owned particles' accelerations of the current state, as the step makes them:
-    the momentum equation's pair terms, then the body forces (D21, D27)."""
+    the momentum equation's pair terms, then the body forces (D21, D27), plus the damping
+    that the integrator applies beside them (D29, D30)."""
     p = sim.parts
-    saved = p.acc.copy()
+    saved, saved_d = p.acc.copy(), sim.accd.copy()
     sim.momentum_pass(sim.nlist.fw, p.acc)
     for force in sim.physics.body_forces:
         force.apply(sim)
     acc = p.acc.copy()
+    if sim.damped:
+        acc[: p.n_owned] += sim.accd[: p.n_owned]
     p.acc[:] = saved
+    sim.accd[:] = saved_d
     return acc
 
 
@@ -81,7 +85,8 @@ def test_the_floor_force_holds_the_friction_and_damping_of_a_lone_grain():
     # drags the floor along the grain's sliding u_t by mu_c |f| (f the push per unit mass)
     mu = 0.4
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.floor_length=0.5",
-                      "scene.wall_damping=0.23", f"scene.contact_friction={mu}"])
+                      "scene.wall_damping=0.23", f"scene.contact_friction={mu}",
+                      "scene.contact_damping=0.0"])
     sim = lone_grain(cfg, (0.05, 0.6 * cfg.sph.d), (1.0, 0.0))
     diag = Diagnostics(sim)
     p = sim.parts
@@ -109,6 +114,23 @@ def test_the_floor_force_holds_the_friction_and_damping_of_a_lone_grain():
         np.testing.assert_allclose(drag, expect, rtol=1e-9, atol=1e-15)
         assert drag[0] > 0.0
     assert touching >= 10
+
+
+def test_the_floor_force_holds_the_contact_damping_of_a_lone_grain():
+    # one grain dropped on the floor at 1 m/s, damped by D30 as it lands: at every step the
+    # floor's force is the reaction of all that the floor does to the grain, the damping
+    # (applied beside the acceleration, to both Verlet levels) included
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.contact_damping=0.5"])
+    sim = lone_grain(cfg, (0.05, 1.5 * cfg.sph.d), (0.0, -1.0))
+    diag = Diagnostics(sim)
+    damped = 0
+    for _ in range(400):
+        sim.step()
+        floor = diag.record()["force/floor"]
+        np.testing.assert_allclose(net_force(sim, grain_accelerations(sim)), -floor, rtol=0,
+                                   atol=1e-12)
+        damped += sim.physics.body_forces[0].damped
+    assert damped >= 10
 
 
 def test_a_column_at_rest_in_a_box_weighs_on_the_floor():

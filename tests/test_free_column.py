@@ -39,7 +39,11 @@ def test_a_free_column_spreads_symmetrically_and_comes_to_rest(tmp_path):
         keep = connected_deposit(x, d, origin=(mid, 0.0))
         left = mid - (x[keep, 0].min() - 0.5 * d)
         right = x[keep, 0].max() + 0.5 * d - mid
-        assert left > 1.2 * L0 and right > 1.2 * L0          # it spread both ways
+        # it spread both ways: each half is a column of a = H0/(L0/2) = 1 against the plane
+        # of symmetry, whose plane-strain runout is 1.3 a to 2.5 a (Szewc 2016 to Staron &
+        # Hinch 2005, ../shared/seed/collapse-scaling.md), so each front ends at least
+        # (1 + 1.3) L0/2 = 1.15 L0 from the middle
+        assert left > 1.15 * L0 and right > 1.15 * L0, (left / L0, right / L0)
         # E_p never below its final, resting value; the sand at rest at the end
         assert rec["Ep"].min() >= rec["Ep"][-1] - 1e-9
         assert rec["Ek"][-1] < 1e-2 * rec["Ek"].max()

@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 from psph import guards
+from psph.cli import DEFAULT_SCENE
 from psph.config import load
 from psph.diagnostics import outside_level
 from psph.io import read_diagnostics
+from psph.physics import Physics
 
 from test_cli import MPIRUN, psph
 
@@ -79,9 +81,9 @@ TRIGGERS = {
     # thrown at the floor at 10 m/s, half the sound speed: the weakly compressible scheme
     # breaks down
     "density blow-up": ["scene.velocity_y=-10.0"],
-    # thrown along the floor at 25 m/s, faster than sound: the step falls below half its
-    # value at rest (the floor tightened from 10^-3 to 0.5 to make it trip)
-    "time-step collapse": ["scene.velocity_x=25.0", "guards.dt_floor=0.5"],
+    # thrown along the floor at 25 m/s, faster than sound: the step falls to 0.50 of its
+    # value at rest (the floor tightened from 10^-3 to 0.55 to make it trip at once)
+    "time-step collapse": ["scene.velocity_x=25.0", "guards.dt_floor=0.55"],
 }
 
 
@@ -114,7 +116,7 @@ def test_a_run_made_to_trip_a_guard_stops_with_one_line(tmp_path, guard, ranks):
         # the particle named does break the guard in the last snapshot
         i = int(np.flatnonzero(last["id"][:] == pid)[0])
         x, rho = last["x"][i], last["rho"][i]
-        cfg = load(None, SMALL + TRIGGERS[guard])
+        cfg = load(None, SMALL + TRIGGERS[guard], data=DEFAULT_SCENE)
         if guard == "material left the domain":
             assert x[1] < outside_level(cfg)
         elif guard == "grain inside a wall":
@@ -127,7 +129,8 @@ def test_a_run_made_to_trip_a_guard_stops_with_one_line(tmp_path, guard, ranks):
         n = int(np.count_nonzero(last["kind"][:] == 0))
         e0 = guards.initial_energy(cfg, float(last["m"][0]) * n, float(f.attrs["my0"]))
         rows = [{k: recs[k][j] for k in recs} for j in range(len(recs["step"]))]
-        dt_rest = cfg.sph.cfl * cfg.sph.d / cfg.sph.cs
+        # the run's step at rest: its CFL speed is the fastest wave of its physics
+        dt_rest = cfg.sph.cfl * cfg.sph.d / Physics(cfg).wave_speed()
         assert guards.check(rows[-1], cfg, dt_rest, n, e0)[0] == guard
         assert all(guards.check(r, cfg, dt_rest, n, e0) is None for r in rows[1:-1])
 

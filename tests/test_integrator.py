@@ -106,14 +106,16 @@ def test_wall_faces_are_impermeable(small_cfg):
 
 def test_side_walls_shorten_the_runout(small_cfg):
     # a quasi-2-D channel's side-wall friction (D20) only takes energy out of the flow: the
-    # front advances less and less potential energy is released than in plane strain
+    # front advances less and less potential energy is released than in plane strain.
+    # 3500 steps: by 2500 the fronts were 4.7 mm apart with D30 (5.2 without), too close to
+    # the 2 d asked; by 3500, 9.1 mm
     front, ep = {}, {}
     for width in (0.0, 0.01):
         extra = (f"scene.channel_width={width}", "scene.side_wall_friction_deg=25.0") \
             if width else ()
         sim = make_sim(small_cfg(*extra))
         m, y0 = granular(sim, "m"), granular(sim, "x")[:, 1].copy()
-        for _ in range(2500):
+        for _ in range(3500):
             sim.step()
         x = granular(sim, "x")
         assert np.isfinite(x).all()

@@ -109,8 +109,23 @@ def _stepped_alike(extra, probe):
 def test_friction_of_grains_with_few_neighbours_is_decomposition_independent():
     # D28 reads the neighbours' velocities, ghosts' among them, in list order
     braked, _ = _stepped_alike(["scene.contact_friction_neighbours=3"],
-                               lambda ser: ser.physics.body_forces[0].braked)
+                               lambda ser: _force(ser, "contact friction").braked)
     assert braked > 0
+
+
+def _force(sim, name):
+    """The body force of ``sim`` with this name."""
+    return next(f for f in sim.physics.body_forces if f.name == name)
+
+
+@pytest.mark.mpi(min_size=2)
+def test_the_contact_damping_is_decomposition_independent():
+    # D30 reads the neighbours' velocities, ghosts' among them, in list order, and writes to
+    # the damping array that D29 shares
+    damped, _ = _stepped_alike(["scene.contact_damping=0.5", "sph.nonaffine_visc=0.05",
+                                "scene.contact_damping_neighbours=2"],
+                               lambda ser: _force(ser, "contact damping").damped)
+    assert damped > 0
 
 
 @pytest.mark.mpi(min_size=2)
@@ -118,7 +133,7 @@ def test_the_non_affine_viscosity_is_decomposition_independent():
     # D29 reads the ghosts' velocity gradients and passes each pair's damping to both sides
     damped, _ = _stepped_alike(
         ["sph.nonaffine_visc=0.1"],
-        lambda ser: float(np.abs(ser._accd[:ser.parts.n_owned]).max()))
+        lambda ser: float(np.abs(ser.accd[:ser.parts.n_owned]).max()))
     assert damped > 0.0
 
 

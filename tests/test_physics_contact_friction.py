@@ -91,7 +91,8 @@ def slide_one_grain(mu, u0=1.0):
     speed u0, slides before it stops (or in 0.8 s), alone; the wall damping (D21) keeps it
     in contact with the floor."""
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.floor_length=0.5",
-                      "scene.wall_damping=0.23", f"scene.contact_friction={mu}"])
+                      "scene.wall_damping=0.23", f"scene.contact_friction={mu}",
+                      "scene.contact_damping=0.0"])
     sim = lone_grain(cfg, (0.05, 0.6 * cfg.sph.d), (u0, 0.0))
     while sim.t < 0.8:
         sim.step()

@@ -52,7 +52,7 @@ def drop_one_grain(damping, model):
     """(largest upward speed, final height / d) of one grain dropped at 1 m/s from 3 d onto
     the floor's boundary particles, alone."""
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", f'material.model="{model}"',
-                      f"scene.wall_damping={damping}"])
+                      f"scene.wall_damping={damping}", "scene.contact_damping=0.0"])
     d = cfg.sph.d
     sim = lone_grain(cfg, (0.05, 3.0 * d), (0.0, -1.0))
     up = -np.inf

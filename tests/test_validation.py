@@ -23,10 +23,11 @@ import validate_bui  # noqa: E402
 
 EXPECT = os.path.join(ROOT, "tests", "data", "bui2008_small.json")
 SEED = os.path.join(os.path.dirname(ROOT), "shared", "seed")
-# Drucker-Prager, as the expectation was made (run/bui2008.toml ships mu(I) and the Coulomb
-# friction of lone grains, D27, which the expectation predates)
+# Drucker-Prager, as the expectation was made (run/bui2008.toml ships mu(I), and the
+# schema the Coulomb friction and the inelastic contact of lone grains, D27 and D30, which
+# the expectation predates)
 ARGS = ["--set", "sph.d=5e-3", "--set", "output.snapshot_every_tb=6.0",
-        "--set", "scene.contact_friction=0.0",
+        "--set", "scene.contact_friction=0.0", "--set", "scene.contact_damping=0.0",
         *(a for o in validate_bui.MODELS["drucker_prager"] for a in ("--set", o))]
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ..keys import Key
 from . import density, drucker_prager, hypoplastic, kernel, maxwell, mu_i, side_walls, wall_faces
-from . import contact_friction, wall_damping, wall_stress, wall_velocity
+from . import contact_damping, contact_friction, wall_damping, wall_stress, wall_velocity
 from .component import Component, StressModel
 
 #: material.model -> the stress-model components of that name; the first whose ``accepts``
@@ -29,8 +29,10 @@ WALL_STRESSES = {"mirror": wall_stress.Mirror, "pressure": wall_stress.PressureO
 WALL_VELOCITIES = {"rest": wall_velocity.Rest, "no_slip": wall_velocity.NoSlip}
 
 #: Body forces, each built when its ``accepts`` holds, applied after the momentum equation.
+#: The contact damping (D30) reads the pair terms' push before the others add to ``acc``
+#: (it writes to the integrator's damping array), then the friction (D27) reads the same.
 BODY_FORCES: tuple[type[Component], ...] = (
-    contact_friction.ContactFriction, side_walls.SideWalls, wall_damping.WallDamping)
+    contact_damping.ContactDamping, contact_friction.ContactFriction, side_walls.SideWalls, wall_damping.WallDamping)
 
 #: Components every run has.
 ALWAYS: tuple[type[Component], ...] = (kernel.CombinedKernel, wall_faces.WallFaces)

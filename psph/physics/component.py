@@ -35,6 +35,9 @@ class Component:
         ``push_c`` are the owned particles' accelerations by every boundary particle and by
         that wall's alone (each plus g), ``wall`` its number (:func:`psph.diagnostics.wall_of`;
         -1 a named boundary).  None for the others.
+    damping : bool
+        A body force that writes a damping to the integrator's ``accd`` (applied to both
+        Verlet levels, :func:`psph.integrator.verlet`; D30) rather than to ``acc``.
 
     Parameters
     ----------
@@ -48,6 +51,7 @@ class Component:
     switch: tuple[str, ...] = ()
     fields: tuple[str, ...] = ()
     wall_reaction = None
+    damping = False
 
     def __init__(self, cfg):
         self.cfg = cfg
