@@ -5,12 +5,11 @@ part of its velocity along the push on it, relative to what pushes it, is damped
 normal dashpot of a granular contact."""
 from __future__ import annotations
 
-import math
-
 import numba as nb
 
 from ..keys import Key
 from .component import Component
+from .contact_friction import lone_share, normal_damping, relative_velocity
 
 
 KEYS = {
@@ -28,19 +27,6 @@ KEYS = {
         lambda v: None if 0 <= v <= 6 else "must lie in 0..6 (the hexagonal lattice's six "
                                             "neighbours)"),
 }
-
-
-@nb.njit(cache=True, inline="always")
-def normal_damping(fx, fy, ux, uy, k):
-    """The damping (a_x, a_y) = -k (u.n) n of the velocity u along the push f, n = f/|f|
-    (D30); (0, 0) where f is zero."""
-    f = math.sqrt(fx * fx + fy * fy)
-    if f == 0.0:
-        return 0.0, 0.0
-    nx = fx / f
-    ny = fy / f
-    un = ux * nx + uy * ny
-    return -k * un * nx, -k * un * ny
 
 
 @nb.njit(cache=True)
@@ -67,17 +53,7 @@ def damp_contacts(n_owned, kind, nnb, v, grav_x, grav_y, rate, dt, acc, most, of
             ux = v[i, 0]
             uy = v[i, 1]
             if nnb[i] > 0:
-                sx = 0.0
-                sy = 0.0
-                c = 0
-                for e in range(offsets[i], offsets[i + 1]):
-                    if fw[e] != 0.0:
-                        j = nbr[e]
-                        sx += v[j, 0]
-                        sy += v[j, 1]
-                        c += 1
-                ux -= sx / c
-                uy -= sy / c
+                ux, uy = relative_velocity(i, v, offsets, nbr, fw)
             ax, ay = normal_damping(acc[i, 0] - grav_x, acc[i, 1] - grav_y, ux, uy, k)
             if ax != 0.0 or ay != 0.0:
                 count += 1
@@ -88,35 +64,6 @@ def damp_contacts(n_owned, kind, nnb, v, grav_x, grav_y, rate, dt, acc, most, of
             accd[i, 0] = ax
             accd[i, 1] = ay
     return count
-
-
-@nb.njit(cache=True)
-def wall_share(n_owned, kind, nnb, m, v, push, push_c, grav_x, grav_y, rate, dt, out, c):
-    """out[c:c+2] += the reaction on one wall of the damping of the lone grains (D30).
-
-    ``push`` is the acceleration of each owned grain by every boundary particle (plus g),
-    ``push_c`` by this wall's alone; a lone grain (``nnb`` = 0) damped by a_d
-    (:func:`normal_damping`, as :func:`damp_contacts` gives it for the same state) exerts
-    -m a_d on the walls that push it, shared in proportion to each wall's push along the
-    whole.  A grain with a granular neighbour is damped against that neighbour, not the
-    walls."""
-    k = min(rate, 1.0 / dt)
-    fx_w = 0.0
-    fy_w = 0.0
-    for i in range(n_owned):
-        if kind[i] != 0 or nnb[i] != 0:
-            continue
-        fx = push[i, 0] - grav_x
-        fy = push[i, 1] - grav_y
-        ax, ay = normal_damping(fx, fy, v[i, 0], v[i, 1], k)
-        if ax == 0.0 and ay == 0.0:
-            continue
-        share = ((push_c[i, 0] - grav_x) * fx + (push_c[i, 1] - grav_y) * fy) / \
-            (fx * fx + fy * fy)
-        fx_w -= m[i] * ax * share
-        fy_w -= m[i] * ay * share
-    out[c] += fx_w
-    out[c + 1] += fy_w
 
 
 class ContactDamping(Component):
@@ -152,7 +99,7 @@ class ContactDamping(Component):
 
     def wall_reaction(self, sim, push, push_c, wall, out, c) -> None:
         """Add to ``out[c:c+2]`` the reaction of this step's damping of lone grains on one
-        wall (:func:`wall_share`)."""
+        wall (:func:`psph.physics.contact_friction.lone_share`)."""
         p, mp = sim.parts, sim.momentum
-        wall_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, mp.grav_x, mp.grav,
-                   self.prm, sim.dt, out, c)
+        lone_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, mp.grav_x, mp.grav,
+                   0.0, 0.0, min(self.prm, 1.0 / sim.dt), out, c)

@@ -36,17 +36,26 @@ KEYS = {
 }
 
 
+@nb.njit(cache=True, inline="always")
+def along_push(fx, fy, ux, uy):
+    """(|f|, n_x, n_y, u.n) for the push f and the velocity u, n = f/|f|; |f| = 0 (and the
+    rest zero) where there is no push."""
+    f = math.sqrt(fx * fx + fy * fy)
+    if f == 0.0:
+        return 0.0, 0.0, 0.0, 0.0
+    nx = fx / f
+    ny = fy / f
+    return f, nx, ny, ux * nx + uy * ny
+
+
 @nb.njit(cache=True)
 def coulomb(fx, fy, ux, uy, mu, cap):
     """The Coulomb friction acceleration (a_x, a_y) of a grain pushed with f = (fx, fy) per
     unit mass while it slides at u = (ux, uy) (D27): with n = f/|f| and u_t = u - (u.n) n,
     a_t = -min(mu |f|, cap |u_t|) u_t/|u_t|; (0, 0) where f or u_t is zero."""
-    f = math.sqrt(fx * fx + fy * fy)
+    f, nx, ny, un = along_push(fx, fy, ux, uy)
     if f == 0.0:
         return 0.0, 0.0
-    nx = fx / f
-    ny = fy / f
-    un = ux * nx + uy * ny
     tx = ux - un * nx
     ty = uy - un * ny
     ut = math.sqrt(tx * tx + ty * ty)
@@ -54,6 +63,25 @@ def coulomb(fx, fy, ux, uy, mu, cap):
         return 0.0, 0.0
     a = min(mu * f, cap * ut)
     return -a * tx / ut, -a * ty / ut
+
+
+@nb.njit(cache=True, inline="always")
+def relative_velocity(i, v, offsets, nbr, fw):
+    """u_i less the mean velocity of the list entries of ``i`` inside h (``fw`` non-zero),
+    summed in list order, so the same on any number of ranks (boundary particles at rest);
+    u_i where there is none."""
+    sx = 0.0
+    sy = 0.0
+    c = 0
+    for k in range(offsets[i], offsets[i + 1]):
+        if fw[k] != 0.0:
+            j = nbr[k]
+            sx += v[j, 0]
+            sy += v[j, 1]
+            c += 1
+    if c == 0:
+        return v[i, 0], v[i, 1]
+    return v[i, 0] - sx / c, v[i, 1] - sy / c
 
 
 @nb.njit(cache=True)
@@ -81,19 +109,9 @@ def grain_friction(n_owned, kind, nnb, v, grav_x, grav_y, mu, dt, acc, most, off
         ux = v[i, 0]
         uy = v[i, 1]
         if nnb[i] > 0 and (fx != 0.0 or fy != 0.0):
-            # u_i less the mean velocity of the neighbours inside h (D28); without a push
-            # there is no friction and no mean to take
-            sx = 0.0
-            sy = 0.0
-            c = 0
-            for k in range(offsets[i], offsets[i + 1]):
-                if fw[k] != 0.0:
-                    j = nbr[k]
-                    sx += v[j, 0]
-                    sy += v[j, 1]
-                    c += 1
-            ux -= sx / c
-            uy -= sy / c
+            # relative to the neighbours inside h (D28); without a push there is no
+            # friction and no mean to take
+            ux, uy = relative_velocity(i, v, offsets, nbr, fw)
         ax, ay = coulomb(fx, fy, ux, uy, mu, cap)
         if ax == 0.0 and ay == 0.0:
             continue
@@ -103,16 +121,27 @@ def grain_friction(n_owned, kind, nnb, v, grav_x, grav_y, mu, dt, acc, most, off
     return count
 
 
+@nb.njit(cache=True, inline="always")
+def normal_damping(fx, fy, ux, uy, k):
+    """The damping (a_x, a_y) = -k (u.n) n of the velocity u along the push f, n = f/|f|
+    (D30); (0, 0) where f is zero."""
+    f, nx, ny, un = along_push(fx, fy, ux, uy)
+    if f == 0.0:
+        return 0.0, 0.0
+    return -k * un * nx, -k * un * ny
+
+
 @nb.njit(cache=True)
-def wall_share(n_owned, kind, nnb, m, v, push, push_c, grav_x, grav_y, mu, dt, out, c):
-    """out[c:c+2] += the reaction on one wall of the friction of the lone grains (D27).
+def lone_share(n_owned, kind, nnb, m, v, push, push_c, grav_x, grav_y, mu, cap, k, out, c):
+    """out[c:c+2] += the reaction on one wall of a contact law of the lone grains: the
+    friction of D27 (:func:`coulomb` with ``mu`` and ``cap``) where ``k`` is 0, else the
+    damping of D30 (:func:`normal_damping` with rate ``k``).
 
     ``push`` is the acceleration of each owned grain by every boundary particle (plus g),
-    ``push_c`` by this wall's alone; a lone grain (``nnb`` = 0) braked by a_t
-    (:func:`coulomb`, as :func:`grain_friction` gives it for the same state) exerts
-    -m a_t on the walls that push it, shared in proportion to each wall's push along the
-    whole: ((push_c - g).f)/|f|^2, which adds up to 1 over the walls."""
-    cap = 0.5 / dt
+    ``push_c`` by this wall's alone; a lone grain (``nnb`` = 0) that the law gives a (as
+    the law's component gives it for the same state) exerts -m a on the walls that push
+    it, shared in proportion to each wall's push along the whole: ((push_c - g).f)/|f|^2,
+    which adds up to 1 over the walls."""
     fx_w = 0.0
     fy_w = 0.0
     for i in range(n_owned):
@@ -120,7 +149,10 @@ def wall_share(n_owned, kind, nnb, m, v, push, push_c, grav_x, grav_y, mu, dt, o
             continue
         fx = push[i, 0] - grav_x
         fy = push[i, 1] - grav_y
-        ax, ay = coulomb(fx, fy, v[i, 0], v[i, 1], mu, cap)
+        if k == 0.0:
+            ax, ay = coulomb(fx, fy, v[i, 0], v[i, 1], mu, cap)
+        else:
+            ax, ay = normal_damping(fx, fy, v[i, 0], v[i, 1], k)
         if ax == 0.0 and ay == 0.0:
             continue
         share = ((push_c[i, 0] - grav_x) * fx + (push_c[i, 1] - grav_y) * fy) / \
@@ -162,9 +194,9 @@ class ContactFriction(Component):
 
     def wall_reaction(self, sim, push, push_c, wall, out, c) -> None:
         """Add to ``out[c:c+2]`` the reaction of this step's friction of lone grains on one
-        wall (:func:`wall_share`): ``push`` the grains' acceleration by every boundary
+        wall (:func:`lone_share`): ``push`` the grains' acceleration by every boundary
         particle, ``push_c`` by that wall's (each plus g); ``wall`` is unused (the share
         follows the push)."""
         p, mp = sim.parts, sim.momentum
-        wall_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, mp.grav_x, mp.grav,
-                   self.prm, sim.dt, out, c)
+        lone_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, mp.grav_x, mp.grav,
+                   self.prm, 0.5 / sim.dt, 0.0, out, c)
