@@ -41,8 +41,9 @@ def damp_contacts(n_owned, kind, nnb, v, grav_x, grav_y, rate, dt, acc, most, of
     particles at rest, and none to take for a lone grain: the walls are at rest).  It gets
     a_d = -min(rate, 1/dt) (u.n) n, n = f/|f|: applied to both Verlet levels as a
     forward-Euler step, the cap lets one step stop the normal motion but never reverse it.
-    Every other owned particle's ``accd`` row is left as it is with ``keep`` (the non-affine
-    viscosity, D29, wrote it this step), else set to zero.  Returns the grains damped.
+    With ``keep`` (the non-affine viscosity, D29, wrote ``accd`` this step) a_d is added to
+    each owned row; else each owned row is overwritten, zero where no grain is damped.
+    Returns the number of grains damped.
     """
     k = min(rate, 1.0 / dt)
     count = 0
