@@ -152,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         from .physics import model_class
         print(f"psph: no scene given: running the built-in default (the paper's column at "
               f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, stress model "
-              f"{model_class(cfg).name}, about a minute on one core); "
+              f"{model_class(cfg).name}, about a minute and a half on one core); "
               f"run/paper_column.toml has the paper's full settings", flush=True)
 
     from .driver import run
