@@ -32,7 +32,8 @@ WALL_VELOCITIES = {"rest": wall_velocity.Rest, "no_slip": wall_velocity.NoSlip}
 #: The contact damping (D30) reads the pair terms' push before the others add to ``acc``
 #: (it writes to the integrator's damping array), then the friction (D27) reads the same.
 BODY_FORCES: tuple[type[Component], ...] = (
-    contact_damping.ContactDamping, contact_friction.ContactFriction, side_walls.SideWalls, wall_damping.WallDamping)
+    contact_damping.ContactDamping, contact_friction.ContactFriction, side_walls.SideWalls,
+    wall_damping.WallDamping)
 
 #: Components every run has.
 ALWAYS: tuple[type[Component], ...] = (kernel.CombinedKernel, wall_faces.WallFaces)
