@@ -15,7 +15,7 @@ import sys
 #: t_b = 6, by which the sand has come to rest (E_k below 1e-3 of its peak).  It adds the
 #: non-affine viscosity (D29) at zeta = 0.02, which stops the deposit's surface avalanche by
 #: t_b = 4; the schema leaves D29 off, since it moves the failure line of Bui et al.'s rod
-#: collapse (run/bui2008.toml) 13-17 deg from the measured (docs/model.md, D29).  About a
+#: collapse (run/bui2008.toml) 16-17 deg from the measured (docs/model.md, D29).  About a
 #: minute and a half on one core.  run/paper_column.toml holds the paper's settings and its
 #: hypoplastic model as printed.
 DEFAULT_SCENE = {
