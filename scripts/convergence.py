@@ -3,7 +3,7 @@ observed order (docs/validation.md §6).
 
 Usage:
     .venv/bin/python scripts/convergence.py [SCENE.toml] --d 5e-3 2.5e-3 1.25e-3 0.625e-3
-        [--set k=v ...] [--tb 6] [--ranks 1] [--keep DIR]
+        [--set k=v ...] [--tb 6] [--ranks 1] [--draws 1] [--keep DIR]
     .venv/bin/python scripts/convergence.py --files A.h5 B.h5 ...     (runs already made)
 
 Each resolution is run (the built-in default scene without a SCENE) to ``--tb``; from its last
@@ -22,6 +22,13 @@ snapshot:
 
 Then, for the three finest runs, the observed order p = log2(|R2 - R1| / |R3 - R2|) of each
 measure (d halving each time) and the change between the two finest as a share of the finest.
+
+The front of a thin tail scatters from run to run by more than it changes between the finest
+resolutions (docs/validation.md §6). ``--draws N`` runs each resolution N times with the sound
+speed nudged by k 1e-5 (k = 0, 1, -1, 2, ...; far below anything physical, it only changes
+the rounding), and the orders and changes are then those of the draws' means, printed with
+the standard error of each mean.  Files of several draws at one d (``--files``) are grouped
+the same way.
 """
 from __future__ import annotations
 
@@ -82,6 +89,35 @@ def orders(rows: list[dict], key: str) -> tuple[float, float]:
     return p, b / abs(r3)
 
 
+def nudges(n: int) -> list[int]:
+    """The draws' k: 0, 1, -1, 2, -2, ... (n of them)."""
+    return [(k + 1) // 2 * (1 if k % 2 else -1) for k in range(n)]
+
+
+def base_cs(scene, sets) -> float:
+    """The sound speed the runs would have: the scene's (or the default scene's) with the
+    overrides."""
+    from psph.cli import DEFAULT_SCENE
+    from psph.config import load
+    return load(scene, sets, data=None if scene else DEFAULT_SCENE).sph.cs
+
+
+def mean_rows(rows: list[dict], keys: list[str]) -> list[dict]:
+    """One row per resolution (coarsest first): each key's mean over the draws at that d,
+    with ``key + " se"`` its standard error (nan for one draw), and ``draws``."""
+    out = []
+    for d in sorted({r["d"] for r in rows}, reverse=True):
+        same = [r for r in rows if r["d"] == d]
+        m = {"d": d, "L0/d": same[0]["L0/d"], "draws": len(same),
+             "profile": np.mean([r["profile"] for r in same], axis=0)}
+        for k in keys:
+            v = np.array([r[k] for r in same])
+            m[k] = float(v.mean())
+            m[k + " se"] = float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else math.nan
+        out.append(m)
+    return out
+
+
 def run(scene, d, sets, tb, ranks, path) -> None:
     cmd = [sys.executable, "-m", "psph"] + ([scene] if scene else [])
     if ranks > 1:
@@ -100,28 +136,56 @@ def main() -> None:
     ap.add_argument("--ranks", type=int, default=1)
     ap.add_argument("--keep", help="folder for the run files (default: a scratch folder)")
     ap.add_argument("--files", nargs="+", default=[])
+    ap.add_argument("--draws", type=int, default=1,
+                    help="runs per resolution, Cs nudged by k 1e-5 (k = 0, 1, -1, ...)")
     a = ap.parse_args()
+    if a.draws < 1:
+        ap.error("--draws must be at least 1")
     files = list(a.files)
     if a.d:
         folder = a.keep or tempfile.mkdtemp()
         os.makedirs(folder, exist_ok=True)
+        cs = base_cs(a.scene, a.overrides)
         for d in sorted(a.d, reverse=True):
-            path = os.path.join(folder, f"run_d{d:g}.h5")
-            run(a.scene, d, a.overrides, a.tb, a.ranks, path)
-            files.append(path)
+            for k in nudges(a.draws):
+                tag = f"_k{k}" if a.draws > 1 else ""
+                path = os.path.join(folder, f"run_d{d:g}{tag}.h5")
+                extra = [f"sph.cs={cs * (1.0 + k * 1e-5)!r}"] if k else []
+                run(a.scene, d, a.overrides + extra, a.tb, a.ranks, path)
+                files.append(path)
     rows = sorted((measure(p) for p in files), key=lambda r: -r["d"])
     keys = ["connected"] + [f"depth >= {f:.0%} H0" for f in DEPTHS] + ["H/H0"]
+    means = mean_rows(rows, keys)
+    if any(m["draws"] > 1 for m in means):
+        print("Each run:")
     print("| L0/d | " + " | ".join(keys) + " | profile RMS vs the coarser run / H0 |")
     print("|---" * (len(keys) + 2) + "|")
     for i, r in enumerate(rows):
-        rms = (np.sqrt(np.mean((r["profile"] - rows[i - 1]["profile"]) ** 2)) if i else np.nan)
+        # against the first run at the next coarser d (a draw at the same d is no coarser run)
+        coarser = [q for q in rows[:i] if q["d"] > r["d"]]
+        rms = (np.sqrt(np.mean((r["profile"] - [q for q in coarser
+                                                 if q["d"] == coarser[-1]["d"]][0]["profile"])
+                               ** 2)) if coarser else np.nan)
         r["profile RMS"] = rms
         print(f"| {r['L0/d']:.0f} | " + " | ".join(f"{r[k]:.3f}" for k in keys)
               + f" | {rms:.4f} |")
+    if any(m["draws"] > 1 for m in means):
+        print("\nThe mean over the draws at each d (± its standard error):")
+        print("| L0/d | draws | " + " | ".join(keys) + " | profile RMS vs the coarser d / H0 |")
+        print("|---" * (len(keys) + 3) + "|")
+        for i, m in enumerate(means):
+            rms = (np.sqrt(np.mean((m["profile"] - means[i - 1]["profile"]) ** 2)) if i
+                   else np.nan)
+            print(f"| {m['L0/d']:.0f} | {m['draws']} | "
+                  + " | ".join(f"{m[k]:.3f} ± {m[k + ' se']:.3f}" for k in keys)
+                  + f" | {rms:.4f} |")
+        rows = means
     if len(rows) >= 3:
         res = [orders(rows, k) for k in keys]
-        print("| observed order | " + " | ".join(f"{p:.2f}" for p, _ in res) + " | |")
-        print("| last change / value | " + " | ".join(f"{c:.1%}" for _, c in res) + " | |")
+        print("| observed order | " + ("| " if rows is means else "")
+              + " | ".join(f"{p:.2f}" for p, _ in res) + " | |")
+        print("| last change / value | " + ("| " if rows is means else "")
+              + " | ".join(f"{c:.1%}" for _, c in res) + " | |")
 
 
 if __name__ == "__main__":

@@ -129,3 +129,18 @@ def test_stress_noise_tells_a_smooth_deviator_from_an_alternating_one():
     alt = np.where(np.round(x[:, 1] / (d * np.sqrt(3) / 2)) % 2 == 0, 40.0, 20.0)
     n, rms, dev = stress_noise.noise(x, alt, p, 1.1 * d, 50.0)
     assert dev == pytest.approx(2.0 / 3.0 * 20.0, rel=1e-9)
+
+
+def test_the_convergence_script_averages_the_draws_at_each_resolution():
+    # scripts/convergence.py --draws: the runs at one d are one row, their mean with its
+    # standard error, coarsest first; the draws' nudges of Cs are 0, +1, -1, +2, ...
+    import convergence
+    assert convergence.nudges(5) == [0, 1, -1, 2, -2]
+    rows = [{"d": d, "L0/d": 0.1 / d, "connected": c, "profile": np.full(3, c)}
+            for d, c in [(1e-3, 0.80), (2e-3, 0.70), (1e-3, 0.90), (1e-3, 0.85)]]
+    means = convergence.mean_rows(rows, ["connected"])
+    assert [m["d"] for m in means] == [2e-3, 1e-3] and [m["draws"] for m in means] == [1, 3]
+    assert means[1]["connected"] == pytest.approx(0.85)
+    assert means[1]["connected se"] == pytest.approx(0.05 / np.sqrt(3))
+    assert np.isnan(means[0]["connected se"])
+    np.testing.assert_allclose(means[1]["profile"], 0.85)
