@@ -156,20 +156,19 @@ def main() -> None:
     rows = sorted((measure(p) for p in files), key=lambda r: -r["d"])
     keys = ["connected"] + [f"depth >= {f:.0%} H0" for f in DEPTHS] + ["H/H0"]
     means = mean_rows(rows, keys)
-    if any(m["draws"] > 1 for m in means):
+    ds = [m["d"] for m in means]
+    multi = len(means) < len(rows)
+    if multi:
         print("Each run:")
     print("| L0/d | " + " | ".join(keys) + " | profile RMS vs the coarser run / H0 |")
     print("|---" * (len(keys) + 2) + "|")
-    for i, r in enumerate(rows):
-        # against the first run at the next coarser d (a draw at the same d is no coarser run)
-        coarser = [q for q in rows[:i] if q["d"] > r["d"]]
-        rms = (np.sqrt(np.mean((r["profile"] - [q for q in coarser
-                                                 if q["d"] == coarser[-1]["d"]][0]["profile"])
-                               ** 2)) if coarser else np.nan)
-        r["profile RMS"] = rms
+    for r in rows:
+        # against the next coarser d (the mean of its draws)
+        j = ds.index(r["d"])
+        rms = np.sqrt(np.mean((r["profile"] - means[j - 1]["profile"]) ** 2)) if j else np.nan
         print(f"| {r['L0/d']:.0f} | " + " | ".join(f"{r[k]:.3f}" for k in keys)
               + f" | {rms:.4f} |")
-    if any(m["draws"] > 1 for m in means):
+    if multi:
         print("\nThe mean over the draws at each d (± its standard error):")
         print("| L0/d | draws | " + " | ".join(keys) + " | profile RMS vs the coarser d / H0 |")
         print("|---" * (len(keys) + 3) + "|")
@@ -182,9 +181,9 @@ def main() -> None:
         rows = means
     if len(rows) >= 3:
         res = [orders(rows, k) for k in keys]
-        print("| observed order | " + ("| " if rows is means else "")
+        print("| observed order | " + ("| " if multi else "")
               + " | ".join(f"{p:.2f}" for p, _ in res) + " | |")
-        print("| last change / value | " + ("| " if rows is means else "")
+        print("| last change / value | " + ("| " if multi else "")
               + " | ".join(f"{c:.1%}" for _, c in res) + " | |")
 
 
