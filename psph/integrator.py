@@ -177,7 +177,8 @@ class Simulation:
         #: viscosity's (D29, with its partial sums) and the contact damping's (D30)
         self.accd = np.zeros((0, 2))
         #: whether any damping is on (else ``accd`` is never read)
-        self.damped = self.momentum.nonaffine != 0.0 or any(f.damping for f in ph.body_forces)
+        self.has_damping = (self.momentum.nonaffine != 0.0
+                            or any(f.damping for f in ph.body_forces))
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
         self.n_rebuilds = 0
@@ -333,7 +334,7 @@ class Simulation:
         dt = self.dt
         first = self.step_count % self.cfg.sph.verlet_reset == 0
         vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, self.accd,
-                                  self.damped, p.xref, dt, first,
+                                  self.has_damping, p.xref, dt, first,
                                   self.walls, self.y_leave)
         self.physics.density.integrate(self, dt, first)
         self.wall_hits += hits

@@ -46,7 +46,7 @@ def grain_accelerations(sim):
     for force in sim.physics.body_forces:
         force.apply(sim)
     acc = p.acc.copy()
-    if sim.damped:
+    if sim.has_damping:
         acc[: p.n_owned] += sim.accd[: p.n_owned]
     p.acc[:] = saved
     sim.accd[:] = saved_d
