@@ -93,12 +93,14 @@ def _split_rows(n, n_owned, offsets, nbr, rows, inner):
     group.  ``inner`` is scratch of length >= n."""
     n_inner = 0
     for i in range(n):
-        inner[i] = i < n_owned
-        for e in range(offsets[i], offsets[i + 1]):
-            if not inner[i]:
-                break
-            inner[i] = nbr[e] < n_owned
-        n_inner += inner[i]
+        ok = i < n_owned
+        if ok:
+            for e in range(offsets[i], offsets[i + 1]):
+                if nbr[e] >= n_owned:
+                    ok = False
+                    break
+        inner[i] = ok
+        n_inner += ok
     a, b = 0, n_inner
     for i in range(n):
         if inner[i]:
