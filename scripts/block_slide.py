@@ -7,7 +7,8 @@ The block (0.05 m x 0.01 m by default, phi = 28 deg, psi = 0, the strain-rate co
 Cs = 20 m/s, free at both ends on a 1 m floor tilted by ``scene.slope_deg``) runs to
 t_b = 5 without the Coulomb friction of lone grains (D27: the check is of the stress model's
 basal friction).  One run is one draw (the flow amplifies rounding), so each resolution is
-run ``--draws`` times with Cs nudged by k 1e-5, k = +-1, +-2, ...  For each run:
+run ``--draws`` times with Cs nudged by k 1e-5, k = -1, 1, -2, 2, ... (``--skip N`` leaves
+out the first N of them, to add draws to a set already run).  For each run:
 
 - the acceleration of the centre of mass, twice the leading coefficient of a parabola
   fitted to x_c(t) over the whole run (snapshots every t_b = 0.5), and its ratio to the
@@ -20,7 +21,7 @@ run ``--draws`` times with Cs nudged by k 1e-5, k = +-1, +-2, ...  For each run:
 Usage::
 
     .venv/bin/python scripts/block_slide.py [--theta 33] [--d 1e-3 5e-4] [--draws 4]
-        [--jobs 2] [--set KEY=VALUE ...]
+        [--skip 0] [--jobs 2] [--set KEY=VALUE ...]
 """
 from __future__ import annotations
 
@@ -105,10 +106,14 @@ def main() -> None:
     ap.add_argument("--theta", type=float, default=33.0)
     ap.add_argument("--d", type=float, nargs="+", default=[1e-3, 5e-4])
     ap.add_argument("--draws", type=int, default=4)
+    ap.add_argument("--skip", type=int, default=0,
+                    help="leave out the first SKIP draws of the sequence (to add draws to a "
+                         "set already run)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args()
-    ks = [s * (i // 2 + 1) for i, s in zip(range(args.draws), [-1, 1] * args.draws)]
+    n = args.skip + args.draws
+    ks = [s * (i // 2 + 1) for i, s in zip(range(n), [-1, 1] * n)][args.skip:]
     mu_b = simple_shear_friction(block_config(args.theta, args.d[0], 20.0, args.overrides))
     sphi, tphi = math.sin(math.radians(PHI)), math.tan(math.radians(PHI))
     print(f"theta = {args.theta} deg, phi = {PHI} deg: the model's mu_b = n alpha_phi = "
