@@ -5,7 +5,8 @@ Usage: .venv/bin/python scripts/validate_bui.py [--d 1.25e-3] [--ranks 2] [--out
                                                 [--reuse]
 
 Runs run/bui2008.toml with each stress model (``mpirun -n RANKS`` when RANKS > 1), then
-compares the last snapshot with ../shared/seed/bui2008_surface.csv and bui2008_failure.csv:
+compares the last snapshot with the measured surface and failure line, tests/data/bui2008_surface.csv
+and bui2008_failure.csv (copied from ../shared/seed, with their source in their headers):
 
 - surface: in bins of width 2d, the top of the material is max y + d/2 over granular particles
   with a granular neighbour (isolated grains do not count); the RMS height difference is taken
@@ -32,7 +33,8 @@ import h5py
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SEED = os.path.join(os.path.dirname(ROOT), "shared", "seed")
+#: the digitised measurements (tests/data, so that a clone holds them)
+DATA = os.path.join(ROOT, "tests", "data")
 PY = os.path.join(ROOT, ".venv", "bin", "python")
 #: Overrides of run/bui2008.toml (mu(I) as shipped) for each model: Bui's Drucker-Prager and the
 #: paper's hypoplastic law take the rods' phi = 19.8 deg, c = 0 and psi = 0
@@ -51,7 +53,7 @@ MODELS = {
 
 def load_csv(name):
     """Rows (x, y) of a digitised curve; '#' comments and the 'x,y' header are skipped."""
-    with open(os.path.join(SEED, name)) as fh:
+    with open(os.path.join(DATA, name)) as fh:
         rows = [line.split(",") for line in fh
                 if line.strip() and not line.startswith("#") and not line.startswith("x")]
     return np.array(rows, dtype=float)

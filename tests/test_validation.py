@@ -2,7 +2,9 @@
 the default scene at d = L0/40 against the experiments and plane-strain simulations of
 collapses (../shared/seed/collapse-scaling.md); and the Bui et al. (2008) rod collapse with the
 Drucker-Prager model (run/bui2008.toml with Bui's model chosen) at a coarse resolution (d = 5 mm, to its t_b = 6),
-against a stored expectation (a regression test) and loosely against the experiment.
+against a stored expectation (a regression test) and loosely against the experiment, whose
+digitised surface and failure line are tests/data/bui2008_surface.csv and bui2008_failure.csv
+(in the repository, so that a clean clone runs it too).
 
 The expectation (tests/data/bui2008_small.json) was produced by this very case; the tolerances
 are stated there. The test also checks the run against the experiment with a loose bound.
@@ -22,7 +24,6 @@ import runs  # noqa: E402,F401
 import validate_bui  # noqa: E402
 
 EXPECT = os.path.join(ROOT, "tests", "data", "bui2008_small.json")
-SEED = os.path.join(os.path.dirname(ROOT), "shared", "seed")
 # Drucker-Prager, as the expectation was made (run/bui2008.toml ships mu(I), and the
 # schema the Coulomb friction and the inelastic contact of lone grains, D27 and D30, which
 # the expectation predates)
@@ -31,8 +32,6 @@ ARGS = ["--set", "sph.d=5e-3", "--set", "output.snapshot_every_tb=6.0",
         *(a for o in validate_bui.MODELS["drucker_prager"] for a in ("--set", o))]
 
 
-@pytest.mark.skipif(not os.path.exists(os.path.join(SEED, "bui2008_surface.csv")),
-                    reason="no experimental data beside the checkout")
 def test_bui2008_small_against_stored_expectation(tmp_path):
     path = tmp_path / "bui.h5"
     r = psph(os.path.join(ROOT, "run", "bui2008.toml"), "--quiet", "--output", str(path), *ARGS)
