@@ -5,8 +5,9 @@ Usage: .venv/bin/python scripts/validate_bui.py [--d 1.25e-3] [--ranks 2] [--out
                                                 [--reuse]
 
 Runs run/bui2008.toml with each stress model (``mpirun -n RANKS`` when RANKS > 1), then
-compares the last snapshot with the measured surface and failure line, tests/data/bui2008_surface.csv
-and bui2008_failure.csv (copied from ../shared/seed, with their source in their headers):
+compares the last snapshot with the measured surface and failure line,
+tests/data/bui2008_surface.csv and bui2008_failure.csv (copied from ../shared/seed, with their
+source in their headers):
 
 - surface: in bins of width 2d, the top of the material is max y + d/2 over granular particles
   with a granular neighbour (isolated grains do not count); the RMS height difference is taken
