@@ -46,7 +46,10 @@ def build_parser() -> argparse.ArgumentParser:
                     metavar="SECTION.KEY=VALUE", help="override a scene key (repeatable)")
     ap.add_argument("--output", help="HDF5 output path (overrides output.path)")
     ap.add_argument("--overwrite", action="store_true", help="replace an existing output file")
-    ap.add_argument("--quiet", action="store_true", help="no progress lines")
+    ap.add_argument("--quiet", action="store_true",
+                    help="no progress lines (the summary at the end is still printed)")
+    from . import __version__
+    ap.add_argument("--version", action="version", version=f"psph {__version__}")
     ap.add_argument("--restart", metavar="RUN.h5",
                     help="continue the run stored in RUN.h5 (in that file, unless --output "
                          "names a new one); only time.*, output.* and parallel.* may be --set")
@@ -57,6 +60,15 @@ def build_parser() -> argparse.ArgumentParser:
                     help="with --restart: continue from snapshot K (default the last; "
                          "negative counts from the end)")
     return ap
+
+
+def set_without_equals(argv: list[str]) -> str | None:
+    """The key of the first ``--set KEY`` in ``argv`` whose value has no ``=`` (``--set
+    sph.d 3e-3``), or None."""
+    for k, a in enumerate(argv[:-1]):
+        if a == "--set" and "=" not in argv[k + 1]:
+            return argv[k + 1]
+    return None
 
 
 def parse_walltime(text: str) -> float:
@@ -81,16 +93,27 @@ RESTART_SECTIONS = ("time", "output", "parallel", "guards")
 #: Exit status of a run stopped by a run-time guard (psph.guards).
 GUARD_STATUS = 3
 
+#: Exit status of a run stopped because its output could not be written (a full disk).
+WRITE_STATUS = 4
+
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    lead = os.environ.get("PMI_RANK", "0") in ("0", "")
+    bad = set_without_equals(argv)
+    if bad:
+        # before argparse, which would take the value for the scene file or refuse it
+        if lead:
+            print(f"psph: error: --set {bad}: expected --set section.key=value with an '=' "
+                  f"(write --set {bad}=VALUE, not --set {bad} VALUE)", file=sys.stderr)
+        return 2
     args = build_parser().parse_args(argv)
     import tomllib
 
     from .config import ConfigError, load, unused_keys
     from .io import OutputExists, read_snapshot
 
-    lead = os.environ.get("PMI_RANK", "0") in ("0", "")
     snap = None
     try:
         walltime_s = parse_walltime(args.walltime) if args.walltime else None
@@ -159,6 +182,8 @@ def main(argv: list[str] | None = None) -> int:
 
     summary = run(cfg, dist, path, quiet=args.quiet, restart=snap, append=append,
                   walltime_s=walltime_s)
+    if summary.get("write_error"):
+        return WRITE_STATUS
     if summary["guard"]:
         return GUARD_STATUS
     if summary["stopped_by"]:

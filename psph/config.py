@@ -10,7 +10,7 @@ import math
 import os
 import tomllib
 
-from . import geometry, guards, physics
+from . import derived, geometry, guards, physics
 from typing import Any
 
 
@@ -124,6 +124,12 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                     "HDF5 output file (when not given, an existing one is never replaced: "
                     "psph_run-1.h5, ... is used)"),
         "snapshot_every_tb": Key(0.5, float, "-", "snapshot interval in t_b", positive),
+        "fields": Key(["all"], list, "-",
+                      "derived fields written to each snapshot beside the state, for ParaView "
+                      "and analysis (docs/output.md): velocity, stress, speed, sqrt_j2, mu, "
+                      "strain_rate, inertial_number, yield; [\"all\"]: every one the stress "
+                      "model defines; []: none (the snapshots stay restartable either way)",
+                      lambda v: derived.check(v, None)),
     },
     "guards": guards.KEYS,
     "parallel": {
@@ -292,8 +298,28 @@ def _coerce(source: str, sec: str, key: str, spec: Key, value: Any) -> Any:
     return value
 
 
+def did_you_mean(word: str, known, section: str | None = None) -> str:
+    """``"; did you mean X?"`` naming the closest of ``known`` to a misspelt ``word`` (a key
+    of another section too, where ``section`` is given and it fits better), or ``""``."""
+    import difflib
+    # two letters swapped (sc for cs) first, then the closest by difflib's ratio
+    near = [k for k in known if sorted(k) == sorted(word)] \
+        or difflib.get_close_matches(word, list(known), n=1, cutoff=0.6)
+    if near:
+        return f"; did you mean {section + '.' if section else ''}{near[0]}?"
+    if section is not None:
+        others = {k: s for s, keys in SCHEMA.items() if s != section for k in keys}
+        near = difflib.get_close_matches(word, list(others), n=1, cutoff=0.8)
+        if near:
+            return f"; did you mean {others[near[0]]}.{near[0]}?"
+    return ""
+
+
 def _parse_override(text: str):
-    if "=" not in text or "." not in text.split("=", 1)[0]:
+    if "=" not in text:
+        raise ConfigError(f"--set {text!r}: expected section.key=value with an '=' "
+                          f"(write --set {text.strip()}=VALUE, not --set {text.strip()} VALUE)")
+    if "." not in text.split("=", 1)[0]:
         raise ConfigError(f"--set {text!r}: expected section.key=value")
     name, raw = text.split("=", 1)
     sec, key = name.strip().split(".", 1)
@@ -365,13 +391,15 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
                 tables[sec] = [(source, k, t) for k, t in enumerate(keys)]
                 continue
             if sec not in SCHEMA:
-                raise ConfigError(f"{source}: unknown section [{sec}] "
+                raise ConfigError(f"{source}: unknown section [{sec}]"
+                                  f"{did_you_mean(sec, [*SCHEMA, *tables])} "
                                   f"(known: {', '.join(SCHEMA)})")
             if not isinstance(keys, dict):
                 raise ConfigError(f"{source}: {sec} = {keys!r}: expected a [{sec}] table")
             for key, value in keys.items():
                 if key not in SCHEMA[sec]:
-                    raise ConfigError(f"{source}: unknown key {sec}.{key} = {value!r} "
+                    raise ConfigError(f"{source}: unknown key {sec}.{key} = {value!r}"
+                                      f"{did_you_mean(key, SCHEMA[sec], sec)} "
                                       f"(known: {', '.join(SCHEMA[sec])})")
                 values[sec][key] = _coerce(source, sec, key, SCHEMA[sec][key], value)
                 if source != "data":
@@ -390,6 +418,9 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
 def _check_consistency(cfg: Config, source: str) -> None:
     """Checks across keys: resolution against the column, floor against the column."""
     d, sc = cfg.sph.d, cfg.scene
+    msg = derived.check(cfg.output.fields, cfg.material.model)
+    if msg:
+        raise ConfigError(f"{source}: output.fields = {cfg.output.fields!r}: {msg}")
     if d > min(sc.length, sc.height) / 8:
         raise ConfigError(f"{source}: sph.d = {d!r}: must be at most 1/8 of the column's "
                           f"smaller side ({min(sc.length, sc.height)!r} m) to resolve it")

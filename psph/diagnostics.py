@@ -293,7 +293,7 @@ class Diagnostics:
         return out
 
 
-def connected_deposit(x, d, reach=1.5, origin=None) -> np.ndarray:
+def connected_deposit(x, d, reach=1.5, origin=None, largest=False) -> np.ndarray:
     """Mask of the granular particles in the connected deposit: those linked to the one
     nearest the wall's foot (x = 0, y = 0; the smallest x + y) by a chain of neighbours
     closer than reach * d, or to the one nearest ``origin`` (a free column: the middle of its
@@ -312,39 +312,60 @@ def connected_deposit(x, d, reach=1.5, origin=None) -> np.ndarray:
         Contact distance in units of d.
     origin : tuple of float, optional
         Start the chain at the grain above the floor nearest this point, m.
+    largest : bool
+        Instead of one chain, the largest connected group of all the grains (a body that
+        has slid far from where it was laid).
 
     Returns
     -------
     ndarray of bool
         Shape (N,); all False when no grain is left above the floor.
     """
-    seen = np.zeros(len(x), bool)
     finite = np.isfinite(x).all(axis=1)
     above = np.flatnonzero(finite & (x[:, 1] >= 0.0))
-    if len(above) == 0:         # every grain has left over the floor's end
-        return seen
+    if len(above) == 0 and not (largest and finite.any()):
+        return np.zeros(len(x), bool)        # every grain has left over the floor's end
     r = reach * d
     cell = np.zeros(x.shape, np.int64)
     cell[finite] = np.floor(x[finite] / r).astype(np.int64)
     buckets = {}
     for i in np.flatnonzero(finite):
         buckets.setdefault((cell[i, 0], cell[i, 1]), []).append(i)
+    if largest:
+        label = np.full(len(x), -1, np.int64)
+        best, best_n = -1, 0
+        for start in np.flatnonzero(finite):
+            if label[start] < 0:
+                n = _walk(x, cell, buckets, r, start, label, start)
+                if n > best_n:
+                    best, best_n = start, n
+        return label == best
     if origin is None:
         start = int(above[np.argmin(x[above, 0] + x[above, 1])])
     else:
         start = int(above[np.argmin(np.hypot(x[above, 0] - origin[0], x[above, 1] - origin[1]))])
-    seen[start] = True
+    label = np.full(len(x), -1, np.int64)
+    _walk(x, cell, buckets, r, start, label, 0)
+    return label == 0
+
+
+def _walk(x, cell, buckets, r, start, label, tag) -> int:
+    """Mark with ``tag`` every grain linked to ``start`` by neighbours closer than ``r``
+    (``buckets``: cell -> grains, cells of side ``r``); return how many."""
+    label[start] = tag
     stack = [start]
+    count = 1
     while stack:
         i = stack.pop()
         cx, cy = cell[i]
         for ox in (-1, 0, 1):
             for oy in (-1, 0, 1):
                 for j in buckets.get((cx + ox, cy + oy), ()):
-                    if not seen[j] and (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 < r * r:
-                        seen[j] = True
+                    if label[j] < 0 and (x[i, 0] - x[j, 0]) ** 2 + (x[i, 1] - x[j, 1]) ** 2 < r * r:
+                        label[j] = tag
                         stack.append(j)
-    return seen
+                        count += 1
+    return count
 
 
 def deposit_extent(x, d, reach=1.5):
@@ -354,3 +375,65 @@ def deposit_extent(x, d, reach=1.5):
     if not seen.any():
         return float("nan"), float("nan")
     return float(x[seen, 0].max() + 0.5 * d), float(x[seen, 1].max() + 0.5 * d)
+
+
+def deposit_rule(walls, column: bool, L0: float) -> tuple[str, tuple | None]:
+    """How the classic column's deposit is found: ``("foot", origin)`` against a wall (the
+    chain starts at the wall's foot: (0, 0) with a left wall, (L0, 0) with a right wall
+    alone), ``("centre", (L0/2, 0))`` for a free column (no side wall: both fronts are
+    measured from the middle of its base); bodies (``column`` false) take their largest
+    connected group, ``("main mass", None)``."""
+    if not column:
+        return "main mass", None
+    if "left" in walls:
+        return "foot", (0.0, 0.0)
+    if "right" in walls:
+        return "foot", (L0, 0.0)
+    return "centre", (0.5 * L0, 0.0)
+
+
+def deposit_report(bodies, column: bool, walls, L0: float, ids, x, d: float,
+                   reach: float = 1.5) -> list:
+    """The deposit of each granular body, measured from the body's own geometry.
+
+    Parameters
+    ----------
+    bodies : list of (name, first id, end id)
+        The granular bodies (:func:`psph.scene.body_id_ranges`).
+    column : bool
+        Whether the first of them is the classic column (``scene.column``).
+    walls : list of str
+        The scene's shorthand walls (``scene.walls``).
+    L0 : float
+        The column's initial length, m.
+    ids, x : ndarray
+        Every granular particle's id and position, (N,) and (N, 2).
+    d : float
+        Particle diameter, m.
+    reach : float
+        Contact distance in units of d (:func:`connected_deposit`).
+
+    Returns
+    -------
+    list of dict
+        One per body: ``name``, ``rule`` ("foot", "centre" or "main mass"), ``origin``,
+        ``back`` and ``front`` (min x - d/2 and max x + d/2 over its connected deposit, m),
+        ``top`` (max y + d/2), ``grains`` in the deposit and ``total`` grains of the body;
+        NaN extents where no grain of the body is left.
+    """
+    out = []
+    for k, (name, lo, hi) in enumerate(bodies):
+        mine = (ids >= lo) & (ids < hi)
+        xb = x[mine]
+        rule, origin = deposit_rule(walls, column and k == 0, L0)
+        seen = connected_deposit(xb, d, reach, origin=origin, largest=origin is None) \
+            if len(xb) else np.zeros(0, bool)
+        rec = {"name": name, "rule": rule, "origin": origin, "grains": int(seen.sum()),
+               "total": int(len(xb)), "back": float("nan"), "front": float("nan"),
+               "top": float("nan")}
+        if seen.any():
+            rec.update(back=float(xb[seen, 0].min() - 0.5 * d),
+                       front=float(xb[seen, 0].max() + 0.5 * d),
+                       top=float(xb[seen, 1].max() + 0.5 * d))
+        out.append(rec)
+    return out

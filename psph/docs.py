@@ -1,6 +1,7 @@
 """Reference pages generated from the registries (config schema, output fields).
 
-``python -m psph.docs`` rewrites docs/config.md and docs/output.md; a test keeps them in step.
+``python -m psph.docs`` rewrites docs/config.md and docs/output.md; ``--check`` only reports
+the stale ones (exit 1); a test keeps them in step.
 """
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ import os
 
 from . import geometry
 from .config import describe_schema
+from .derived import DERIVED
 from .diagnostics import FIELDS as DIAG_FIELDS
 from .io import SNAPSHOT_FIELDS
 
@@ -42,13 +44,28 @@ field registries by `python -m psph.docs`.
 | `my0` | Σ m y(0) over granular particles (kg), the normaliser of `Ep` and `Ek` |
 | `wall_s`, `steps` | wall-clock seconds and steps of the run that wrote the file last (written at its end) |
 | `wall_hits` | grains that run put back inside a wall face (docs/model.md, D19; written at its end) |
-| `deposit_front`, `deposit_top` | front and top of the connected deposit at the end of that run, m (`diagnostics.deposit_extent`, docs/validation.md) |
+| `deposit_front`, `deposit_top` | the first body's (the column's) front and top at the end of that run, m (`/deposit`, below) |
+| `ek_over_peak` | E_k at the end of that run over its peak: below 1e-3 the summary calls the sand at rest |
+
+## `/deposit/NN_<name>`
+
+Written at the end of a run: one group per granular body (the column, then each `[[body]]`),
+measured from the body's own geometry (`psph.diagnostics.deposit_report`). Its grains linked
+by neighbours closer than 1.5 d form its deposit: for a column against a wall, the chain
+starts at the wall's foot (rule `foot`); for a free column (no side wall), at the middle of
+its base, and its fronts are measured both ways from there (rule `centre`); a `[[body]]`
+takes its largest connected group (rule `main mass`). Attributes: `name`, `rule`, `origin`
+(x, y, m; not for `main mass`), `back` and `front` (min x − d/2 and max x + d/2, m), `top`
+(max y + d/2, m), `grains` (in the deposit) and `total` (of the body). Grains thrown off,
+alone or in small groups, are not in it.
 
 ## `/snapshots/NNNNNN`
 
 Groups numbered from `000000` in the order written, at t_b = 0, every
 `output.snapshot_every_tb`, and at the end. Attributes: `time` (s), `tb` (t/√(H0/g)), `step`,
-`dt` (s, the next step), and `complete` = true, set once the whole snapshot is written.
+`dt` (s, the next step), `n_granular` (the granular rows come first, every rank's in rank
+order, then the boundary rows), and `complete` = true, set once the whole snapshot is
+written.
 A snapshot is written as an anonymous group and linked under its name only after it has been
 flushed whole (Crash safety, below); psph's readers list the groups that open and carry the
 mark (`psph.io.complete_snapshots`), and a new snapshot takes the number after the highest in
@@ -78,12 +95,16 @@ The runout is measured from the left wall's face (x = 0); (L − L0)/L0 uses it 
 Isolated particles thrown ahead of the front have no granular neighbour inside h and do not
 count.
 
-## Beside the HDF5 file: RUN.xdmf
+## Beside the HDF5 file: RUN.xdmf (ParaView, VisIt)
 
-A temporal collection of Polyvertex grids, one per snapshot, pointing into the HDF5 file:
-`x` as XY geometry, and as point scalars `id`, `kind`, `rank`, `rho`, `p`, `vx`, `vy`,
-`sxx`, `syy`, `sxy` (hyperslabs of `v` and `s`). Open it in ParaView or VisIt; it is rewritten
-(atomically) after each snapshot.
+A temporal collection, one entry per snapshot at its time in seconds, each a spatial
+collection of two Polyvertex grids, `granular` and `boundary` (the snapshot's two blocks of
+rows), pointing into the HDF5 file: `x` as XY geometry; as point data the scalars `id`,
+`kind`, `rank`, `rho`, `p`, `sxx`, `syy`, `sxy` (the deviator), `ed` and `mat` where the run
+has them, and the derived fields written (`velocity` as a Vector, `stress` as a Tensor, the
+rest as scalars); as grid values `tb` and `time_s`. Open it in ParaView (the Xdmf reader, or
+`vtkXdmfReader`); it is rewritten (atomically) after each snapshot. The README's "Viewing in
+ParaView" has a picture; `tests/test_paraview.py` reads it with the `vtk` wheel.
 
 ## Restart
 
@@ -131,11 +152,27 @@ zeroes a header to make that state). An existing file is never replaced without
 `--overwrite`; when no output path is given, `psph_run.h5` is taken, or `psph_run-1.h5`, … if
 it exists.
 
-## Pictures
+## Pictures, movies and CSV
 
-`python -m psph.plot RUN.h5 [--snapshots K ...] [--outdir DIR]` writes PNGs: particles coloured
-by speed and by pressure at the chosen snapshots (default first, middle, last), and E_p and
-10 E_k against t_b (the paper's Fig. 3).
+`python -m psph.plot RUN.h5 [--snapshots K ...] [--outdir DIR] [--mean TB]` writes PNGs:
+particles coloured by speed and by pressure at the chosen snapshots (default first, middle,
+last; lab frame on a slope; colour scales from the 1st to the 99th percentile, the lithostatic
+pressure ρ0 g H0 marked), E_p and 10 E_k against t_b (the paper's Fig. 3), and the force on
+each wall (with a running mean over `--mean` t_b). `--movie OUT.mp4` writes every snapshot
+as a frame: an MP4 through ffmpeg, a GIF through Pillow where ffmpeg is absent.
+
+`python -m psph.export RUN.h5 --csv DIR` writes `diagnostics.csv`, `forces.csv`,
+`deposit.csv` and `profile.csv` (the last snapshot's deposit surface in bins of d).
+
+## Write failures
+
+A write that fails (a full device, a quota) stops every rank with one line on stderr naming
+the file, the cause and the last complete snapshot to restart from, and exit status 4.
+Before each snapshot the ranks agree, in the message that carries their row counts, on the
+room left on the device; where it is less than the snapshot needs, nothing of it is written
+and the file is closed whole. A write that fails anyway on one rank (a quota the device does
+not report) ends every rank from there (MPI_Abort, status 4); the snapshots already complete
+stay readable either way (`tests/test_io.py::test_a_full_disk_stops_every_rank_with_one_line`).
 """
 
 
@@ -177,6 +214,18 @@ def output_page() -> str:
     for name, f in SNAPSHOT_FIELDS.items():
         shape = "(N,)" if f.ncomp == 0 else f"(N, {f.ncomp})"
         rows.append(f"| `{name}` | {shape} | {f.dtype} | {f.unit} | {f.doc} | {f.needed_by} |")
+    rows.append("")
+    rows.append("The derived fields follow the state, chosen by `output.fields` (default "
+                "`[\"all\"]`: every one the stress model defines). They are computed from the "
+                "state when the snapshot is written and never read back, so a snapshot with "
+                "or without them restarts the same (`psph/derived.py`):")
+    rows.append("")
+    rows.append("| dataset | shape | units | meaning | ParaView | models |")
+    rows.append("|---|---|---|---|---|---|")
+    for name, f in DERIVED.items():
+        shape = "(N,)" if f.ncomp == 0 else f"(N, {f.ncomp})"
+        models = "all" if f.models is None else ", ".join(f.models)
+        rows.append(f"| `{name}` | {shape} | {f.unit} | {f.doc} | {f.xdmf} | {models} |")
     diag = [f"| `{k}` | {u} | {doc} |" for k, (u, doc) in DIAG_FIELDS.items()]
     diag.append("| `force/<wall>` | N/m | (n, 2): force per unit width (x, y) that the "
                 "granular material exerts on the wall (`floor`, `left`, `right`: those the "
@@ -189,12 +238,56 @@ def output_page() -> str:
     return OUTPUT_HEAD + "\n".join(rows) + "\n" + DIAG_HEAD + "\n".join(diag) + "\n" + DIAG_TAIL
 
 
-def write(root: str) -> None:
-    """Rewrite the generated pages under ``root``/docs."""
-    for name, text in (("config.md", config_page()), ("output.md", output_page())):
+#: The generated pages: file name under docs/ -> the function that makes its text.
+PAGES = {"config.md": config_page, "output.md": output_page}
+
+
+def stale(root: str) -> list[str]:
+    """The generated pages under ``root``/docs whose text differs from the registries'."""
+    out = []
+    for name, make in PAGES.items():
+        path = os.path.join(root, "docs", name)
+        try:
+            with open(path) as fh:
+                current = fh.read()
+        except FileNotFoundError:
+            current = None
+        if current != make():
+            out.append(f"docs/{name}")
+    return out
+
+
+def write(root: str) -> list[str]:
+    """Rewrite the generated pages under ``root``/docs; return those that changed."""
+    changed = stale(root)
+    for name, make in PAGES.items():
         with open(os.path.join(root, "docs", name), "w") as fh:
-            fh.write(text)
+            fh.write(make())
+    return changed
+
+
+def main(argv=None) -> int:
+    """Entry point of ``python -m psph.docs``; returns the exit status."""
+    import argparse
+    ap = argparse.ArgumentParser(
+        prog="python -m psph.docs",
+        description="Regenerate the reference pages docs/config.md and docs/output.md from "
+                    "the registries (the configuration schema, the field registries).")
+    ap.add_argument("--check", action="store_true",
+                    help="change nothing: list the pages that are out of date and exit 1 if "
+                         "any is (CI runs this)")
+    ap.add_argument("--root", default=os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                    help="the repository holding docs/ (default: this checkout)")
+    args = ap.parse_args(argv)
+    if args.check:
+        bad = stale(args.root)
+        for page in bad:
+            print(f"psph.docs: {page} is out of date: run python -m psph.docs")
+        return 1 if bad else 0
+    for page in write(args.root):
+        print(f"psph.docs: rewrote {page}")
+    return 0
 
 
 if __name__ == "__main__":
-    write(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    raise SystemExit(main())

@@ -12,11 +12,11 @@ from . import guards
 from . import scene as scene_mod
 from .config import Config
 from .decomposition import Distributor
-from .diagnostics import Diagnostics, deposit_extent
+from .diagnostics import Diagnostics, deposit_report
 from .diagnostics import layout as diag_layout
 from .fields import FIELDS
 from .integrator import PHASES, Simulation
-from .io import Output, complete_snapshots
+from .io import Output, WriteFailed, complete_snapshots
 
 
 def initial_share(cfg: Config, dist: Distributor):
@@ -133,7 +133,7 @@ def fmt_seconds(s: float) -> str:
 
 def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = False,
         restart: dict | None = None, append: bool = False,
-        walltime_s: float | None = None) -> dict:
+        walltime_s: float | None = None, report: bool = True, observers=()) -> dict:
     """Run a scene to ``time.tb_end`` (or ``time.max_steps``).
 
     Parameters
@@ -145,7 +145,7 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     output_path : str or None
         HDF5 file to write; None writes nothing (tests, benchmarks).
     quiet : bool
-        Suppress progress lines.
+        Suppress progress lines (the header and the lines every ``time.progress_s``).
     restart : dict, optional
         A snapshot from :func:`psph.io.read_snapshot` to continue from; default builds the
         scene.
@@ -154,6 +154,10 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         diagnostics are dropped first) instead of creating it.
     walltime_s : float, optional
         Stop (restartably, as on SIGTERM) once this many seconds have passed since the start.
+    report : bool
+        Print the one-screen summary at the end (rank 0), :func:`print_summary`.
+    observers : sequence of (int, callable)
+        ``(k, fn)``: ``fn(sim)`` after every k-th step, on every rank (:func:`psph.run`).
 
     Returns
     -------
@@ -179,8 +183,14 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     say(f"psph: {n_gran} granular + {n_total - n_gran} boundary particles on {dist.size} "
         f"rank(s); d = {cfg.sph.d:g} m, h = {cfg.h:g} m, Cs = {cfg.sph.cs:g} m/s, "
         f"dt = {sim.dt:.3g} s, t_b end = {cfg.time.tb_end:g}")
-    out = (Output(output_path, dist, cfg.to_toml(), diag.my0, append=append,
-                  diagnostics=diag_layout(cfg)) if output_path else None)
+    try:
+        out = (Output(output_path, dist, cfg.to_toml(), diag.my0, append=append,
+                      diagnostics=diag_layout(cfg)) if output_path else None)
+    except OSError as exc:
+        if dist.rank == 0:
+            print(f"psph: error: {output_path}: cannot open the output file ({exc})",
+                  file=sys.stderr, flush=True)
+        return {"write_error": str(exc), "guard": None, "stopped_by": 0, "steps": 0}
     if append:
         out.f.attrs["config"] = cfg.to_toml()
         for name in out.truncate_after(sim.step_count):
@@ -192,89 +202,88 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
     t_loop = time.perf_counter()
     last_print = t_loop
     eps = 1e-12
-    if not append:
-        diag.record()
-        if out:
-            out.write_snapshot(sim)
-            sim.timers.lap("output")
-    next_snap = (math.floor(sim.tb / snap_every + 1e-9) + 1) * snap_every
-    stopper = StopRequest(sim, walltime_s, t_start)
-    dt_rest = sim.cfl_dt(0.0)
-    gran = sim.parts.owned("kind") == 0
-    e0 = guards.initial_energy(cfg, float(dist.sum_array(
-        np.array([sim.parts.owned("m")[gran].sum()]))[0]), diag.my0)
-    tripped = None
-    while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
-        stopper.poll()
-        sim.step()
-        if sim.stop:
-            break
-        done_snap = sim.tb >= next_snap - eps
-        if (sim.step_count % cfg.time.diag_every == 0) or done_snap:
-            sim.timers.reset_clock()
-            # the ghosts' refresh the step left to the next one, before anything reads them
-            # (charged to the halo phase; diag.record's own sync is then a no-op)
-            sim.sync()
-            sim.timers.lap("halo")
-            tripped = guards.check(diag.record(), cfg, dt_rest, n_gran, e0)
-            sim.timers.lap("diagnostics")
-            if tripped:
+    try:
+        if not append:
+            diag.record()
+            if out:
+                out.save(sim, {"step": []})
+                sim.timers.lap("output")
+        next_snap = (math.floor(sim.tb / snap_every + 1e-9) + 1) * snap_every
+        stopper = StopRequest(sim, walltime_s, t_start)
+        dt_rest = sim.cfl_dt(0.0)
+        gran = sim.parts.owned("kind") == 0
+        e0 = guards.initial_energy(cfg, float(dist.sum_array(
+            np.array([sim.parts.owned("m")[gran].sum()]))[0]), diag.my0)
+        tripped = None
+        while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
+            stopper.poll()
+            sim.step()
+            if sim.stop:
                 break
-        if done_snap and out:
-            out.append_diagnostics(diag.unflushed())
-            out.write_snapshot(sim)
-            sim.timers.lap("output")
-        while sim.tb >= next_snap - eps:
-            next_snap += snap_every
-        now = time.perf_counter()
-        if now - last_print >= cfg.time.progress_s:
-            last_print = now
-            el = now - t_loop
-            nsteps = sim.step_count - steps0
-            rate = nsteps * n_total / el if el > 0 else 0.0
-            frac = sim.tb / tb_end
-            eta = el * (1 - frac) / frac if frac > 0 else float("inf")
-            say(f"  t_b {sim.tb:6.3f}/{tb_end:g}  step {sim.step_count:8d}  dt {sim.dt:.3g} s  "
-                f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
-    sim.sync()
-    stopper.restore()
-    stopped_by = int(sim.stop)
-    # a guard's last snapshot is written only where the state is still finite
-    guard_snapshot = bool(tripped) and tripped[0] != "non-finite state"
-    if tripped:
-        pid, gx, gy = guards.offender(sim, tripped[0])
-        if dist.rank == 0:
-            print(f"psph: error: guard '{tripped[0]}' stopped the run at step "
-                  f"{sim.step_count} (t_b = {sim.tb:.4g}): {tripped[1]}; first offending "
-                  f"particle id {pid} at ({gx:.4g}, {gy:.4g}) m"
-                  + ("; last snapshot written, marked 'guard'" if guard_snapshot and out
-                     else ""), file=sys.stderr, flush=True)
-    if stopped_by and dist.rank == 0:
-        why = ("the wall-time limit" if stopper.by_walltime
-               else signal.Signals(stopped_by).name)
-        print(f"psph: stopped by {why} at step {sim.step_count} (t_b = {sim.tb:.4g}): the "
-              f"last snapshot is restartable (--restart)", file=sys.stderr, flush=True)
-    if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
-        diag.record()
-    wall_hits = dist.allsum_int(sim.wall_hits)
-    # the connected deposit, walked once on rank 0 (the gather is the end's only collective)
-    got = dist.gather_owned(sim.parts, ("kind", "x"))
-    front, top = dist.bcast(deposit_extent(got["x"][got["kind"] == 0], cfg.sph.d)
-                            if dist.rank == 0 else None)
-    if out:
-        out.append_diagnostics(diag.unflushed())
-        last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
-        if guard_snapshot:
-            out.write_snapshot(sim, {"guard": tripped[0]})
-        elif not tripped and last_tb < sim.tb - eps:
-            out.write_snapshot(sim)
-        # cost of this (part of the) run, for speed-against-error studies
-        out.f.attrs["wall_s"] = dist.bcast(time.perf_counter() - t_start)
-        out.f.attrs["steps"] = sim.step_count - steps0
-        out.f.attrs["wall_hits"] = wall_hits
-        out.f.attrs["deposit_front"] = front
-        out.f.attrs["deposit_top"] = top
-        out.close()
+            for every, fn in observers:
+                if sim.step_count % every == 0:
+                    fn(sim)
+            done_snap = sim.tb >= next_snap - eps
+            if (sim.step_count % cfg.time.diag_every == 0) or done_snap:
+                sim.timers.reset_clock()
+                # the ghosts' refresh the step left to the next one, before anything reads them
+                # (charged to the halo phase; diag.record's own sync is then a no-op)
+                sim.sync()
+                sim.timers.lap("halo")
+                tripped = guards.check(diag.record(), cfg, dt_rest, n_gran, e0)
+                sim.timers.lap("diagnostics")
+                if tripped:
+                    break
+            if done_snap and out:
+                out.save(sim, diag.unflushed())
+                sim.timers.lap("output")
+            while sim.tb >= next_snap - eps:
+                next_snap += snap_every
+            now = time.perf_counter()
+            if now - last_print >= cfg.time.progress_s:
+                last_print = now
+                el = now - t_loop
+                nsteps = sim.step_count - steps0
+                rate = nsteps * n_total / el if el > 0 else 0.0
+                frac = sim.tb / tb_end
+                eta = el * (1 - frac) / frac if frac > 0 else float("inf")
+                say(f"  t_b {sim.tb:6.3f}/{tb_end:g}  step {sim.step_count:8d}  dt {sim.dt:.3g} s  "
+                    f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
+        sim.sync()
+        stopper.restore()
+        stopped_by = int(sim.stop)
+        # a guard's last snapshot is written only where the state is still finite
+        guard_snapshot = bool(tripped) and tripped[0] != "non-finite state"
+        if tripped:
+            pid, gx, gy = guards.offender(sim, tripped[0])
+            if dist.rank == 0:
+                print(f"psph: error: guard '{tripped[0]}' stopped the run at step "
+                      f"{sim.step_count} (t_b = {sim.tb:.4g}): {tripped[1]}; first offending "
+                      f"particle id {pid} at ({gx:.4g}, {gy:.4g}) m"
+                      + ("; last snapshot written, marked 'guard'" if guard_snapshot and out
+                         else ""), file=sys.stderr, flush=True)
+        if stopped_by and dist.rank == 0:
+            why = ("the wall-time limit" if stopper.by_walltime
+                   else signal.Signals(stopped_by).name)
+            print(f"psph: stopped by {why} at step {sim.step_count} (t_b = {sim.tb:.4g}): the "
+                  f"last snapshot is restartable (--restart)", file=sys.stderr, flush=True)
+        if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
+            diag.record()
+        wall_hits = dist.allsum_int(sim.wall_hits)
+        deposits = measure_deposits(cfg, sim, dist)
+        ek = np.asarray(diag.records["Ek"], float)
+        peak = float(ek.max()) if len(ek) else 0.0
+        ek_ratio = float(ek[-1] / peak) if peak > 0 else 0.0
+        if out:
+            last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
+            out.save(sim, diag.unflushed(), {"guard": tripped[0]} if guard_snapshot else None,
+                     snapshot=guard_snapshot or (not tripped and last_tb < sim.tb - eps))
+            # the cost of this (part of the) run, for speed-against-error studies
+            out.finish({"wall_s": dist.bcast(time.perf_counter() - t_start),
+                        "steps": sim.step_count - steps0, "wall_hits": wall_hits},
+                       deposits, ek_ratio)
+    except WriteFailed as exc:
+        return write_failed(exc, out, dist, sim)
     wall = time.perf_counter() - t_start
     loop = time.perf_counter() - t_loop
     phases = dist.sum_array(np.array([sim.timers.t[k] for k in PHASES])) / dist.size
@@ -288,35 +297,110 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
         "ghost_share": ghosts / n_total, "wall_hits": wall_hits, "stopped_by": stopped_by,
         "guard": tripped[0] if tripped else None,
-        "deposit": (front, top),
+        "deposits": deposits, "ek_over_peak": ek_ratio,
+        "finished": not stopped_by and not tripped,
         # the deposit's front within 2 d of the floor's end: its runout is capped there
         # (not where named boundaries may carry the flow on)
         "at_floor_end": ("right" not in cfg.scene.walls and "floor" in cfg.scene.walls
-                         and not cfg.boundaries
-                         and front >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
+                         and not cfg.boundaries and bool(deposits)
+                         and deposits[0]["front"]
+                         >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
     }
     if dist.rank == 0 and summary["at_floor_end"] and not tripped:
         print(f"psph: warning: the deposit reaches the floor's end (x = {sim.physics.faces.true_faces.floor_hi:.4g} m), "
               f"so its runout is capped there: lengthen scene.floor_length",
               file=sys.stderr, flush=True)
-    if dist.rank == 0 and not quiet and not tripped:
+    if dist.rank == 0 and report and not tripped:
         print_summary(cfg, summary, output_path)
     return summary
+
+
+def write_failed(exc: WriteFailed, out: Output, dist: Distributor, sim) -> dict:
+    """Stop a run whose output cannot be written: one line naming the file, the cause and
+    the last complete snapshot to restart from; the summary's ``write_error`` makes the exit
+    status 4 (:data:`psph.cli.WRITE_STATUS`).  Where the write failed on one rank alone, the
+    other ranks may be inside a collective write: that rank ends them all (MPI_Abort)."""
+    line = (f"psph: error: writing {exc}; the last complete {out.last_complete()} is "
+            f"restartable (--restart {out.path} once there is room)")
+    if exc.collective:
+        if dist.rank == 0:
+            print(line, file=sys.stderr, flush=True)
+        out.close()
+    else:
+        print(line, file=sys.stderr, flush=True)
+        if dist.size > 1:
+            time.sleep(0.5)  # let the launcher forward the line before the ranks are ended
+            dist.abort(4)
+        try:
+            out.close()
+        except OSError:
+            pass
+    return {"write_error": str(exc), "guard": None, "stopped_by": int(sim.stop),
+            "steps": sim.step_count}
+
+
+#: E_k below this fraction of its peak counts as at rest in the run's summary.
+REST = 1e-3
+
+
+def measure_deposits(cfg: Config, sim, dist: Distributor) -> list:
+    """Each granular body's deposit at the end (:func:`psph.diagnostics.deposit_report`),
+    walked once on rank 0 and broadcast (the gather is the end's only collective)."""
+    got = dist.gather_owned(sim.parts, ("id", "kind", "x"))
+    if dist.rank != 0:
+        return dist.bcast(None)
+    gran = got["kind"] == 0
+    return dist.bcast(deposit_report(scene_mod.body_id_ranges(cfg), cfg.scene.column,
+                                     cfg.scene.walls, cfg.scene.length, got["id"][gran],
+                                     got["x"][gran], cfg.sph.d))
+
+
+def deposit_lines(cfg: Config, deposits: list, label: str) -> list[str]:
+    """The summary's lines on each body's ``label`` ("deposit", or "extent" of a flow still
+    moving), by the body's own rule (:func:`psph.diagnostics.deposit_rule`)."""
+    L0, H0, mm = cfg.scene.length, cfg.scene.height, 1e3
+    lines = []
+    for b in deposits:
+        share = f"{b['grains']} of {b['total']} grains"
+        if not b["grains"]:
+            lines.append(f"  {label} of {b['name']}: no grain left on the floor")
+        elif b["rule"] == "foot":
+            x0 = b["origin"][0]
+            run_out = b["front"] - x0 if x0 == 0.0 else x0 - b["back"]
+            lines.append(
+                f"  {label} of the column, from the wall's foot: runout {run_out * mm:.2f} mm "
+                f"((L - L0)/L0 = {(run_out - L0) / L0:.3f}), height {b['top'] * mm:.2f} mm "
+                f"(H/H0 = {b['top'] / H0:.3f}), {share}")
+        elif b["rule"] == "centre":
+            c = b["origin"][0]
+            left, right = c - b["back"], b["front"] - c
+            lines.append(
+                f"  {label} of the free column, from its centre x = {c * mm:.1f} mm: fronts "
+                f"{left * mm:.2f} mm to the left and {right * mm:.2f} mm to the right "
+                f"((L - L0/2)/(L0/2) = {(left - L0 / 2) / (L0 / 2):.3f} and "
+                f"{(right - L0 / 2) / (L0 / 2):.3f}), height {b['top'] * mm:.2f} mm "
+                f"(H/H0 = {b['top'] / H0:.3f}), {share}")
+        else:
+            lines.append(
+                f"  {label} of body {b['name']!r}, its largest connected group: x from "
+                f"{b['back'] * mm:.2f} to {b['front'] * mm:.2f} mm, top y {b['top'] * mm:.2f} mm, "
+                f"{share}")
+    return lines
 
 
 def print_summary(cfg: Config, s: dict, output_path) -> None:
     """One screen: steps, wall time, runout, final height, time per phase."""
     f = s["final"]
-    L0, H0 = cfg.scene.length, cfg.scene.height
+    moving = s["ek_over_peak"] >= REST
+    state = (f"still moving (E_k/peak {s['ek_over_peak']:.2g})" if moving
+             else f"at rest (E_k/peak {s['ek_over_peak']:.2g})")
+    head = (f"psph: done at t_b {f['tb']:.3f}, {state}" if s["finished"]
+            else f"psph: stopped at t_b {f['tb']:.3f}, {state}")
     lines = [
-        "psph: done",
+        head,
         f"  steps {s['steps']}  wall {fmt_seconds(s['wall_s'])}  "
         f"({s['particle_steps_per_s']:.3g} particle-steps/s over {s['n_particles']} particles)",
-        f"  t_b {f['tb']:.3f}   deposit: runout {s['deposit'][0] * 1e3:.2f} mm  "
-        f"((L - L0)/L0 = {(s['deposit'][0] - L0) / L0:.3f})   height {s['deposit'][1] * 1e3:.2f} mm "
-        f"(H/H0 = {s['deposit'][1] / H0:.3f})",
-        f"  front of touching grains {f['runout'] * 1e3:.2f} mm "
-        f"((L - L0)/L0 = {(f['runout'] - L0) / L0:.3f}), top {f['height'] * 1e3:.2f} mm",
+        *deposit_lines(cfg, s["deposits"], "extent (still moving)" if moving else "deposit"),
         f"  Ep {f['Ep']:.4f}  Ek {f['Ek']:.3g}  max speed {f['max_speed']:.3g} m/s  "
         f"list rebuilds {s['rebuilds']}  rebalances {s['rebalances']}  imbalance {f['imbalance']:.3f}  "
         f"ghosts {100 * s['ghost_share']:.1f} % of particles  "

@@ -278,6 +278,23 @@ class Simulation:
         self.sync()
         self._pair_pass()
 
+    def velocity_gradient(self) -> np.ndarray:
+        """The velocity gradient L of the current state, (n, 4), by the step's own strain-rate
+        pass (its gradient correction and the walls' velocity, D26), into a new array: for
+        the output's derived fields.  The step's ``grad`` is left as it is: it is the last
+        step's, and a particle that has just changed rank holds none.  The kernel values and
+        volumes are those of the last :meth:`refresh_derived`."""
+        p, nl = self.parts, self.nlist
+        self.sync()
+        minv = p.minv[: p.n].copy()
+        if self.corr_strain:
+            ops.correction(p.n, p.x, p.m, p.rho, nl.offsets, nl.nbr, nl.fw, True, minv)
+        grad = np.zeros((p.n, 4))
+        self.physics.wall_velocity.set(self)
+        ops.gradient_pass(p.n, p.kind, p.x, p.v, p.vol, minv, nl.offsets, nl.nbr, nl.fw, grad)
+        self.physics.wall_velocity.restore(self)
+        return grad
+
     def sync(self) -> None:
         """Refresh the ghosts now if :meth:`step` left it to the next step, so that they hold
         the state of this step: call it before reading anything of the ghosts (or of the

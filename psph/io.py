@@ -23,9 +23,10 @@ import os
 import h5py
 import numpy as np
 
-from . import __version__
+from . import __version__, derived
 from .diagnostics import FIELDS as DIAG_FIELDS
 from .fields import FIELDS
+from .keys import ConfigError
 
 #: Fields that a snapshot can hold (the registry's ``snapshot`` fields); a run writes those
 #: it holds (:func:`snapshot_fields`).
@@ -37,11 +38,12 @@ def snapshot_fields(parts) -> list[str]:
     return [k for k in SNAPSHOT_FIELDS if k == "rank" or parts.has(k)]
 
 
-#: Scalar components exposed to ParaView by the XDMF file: name -> (dataset, column or None)
+#: Scalar columns of the state fields exposed to ParaView: name -> (dataset, column or None);
+#: ``vx``, ``vy`` only where the snapshot has no ``velocity`` vector (psph.derived)
 XDMF_SCALARS = {
     "id": ("id", None), "kind": ("kind", None), "rank": ("rank", None),
-    "rho": ("rho", None), "p": ("p", None),
-    "ed": ("ed", None), "vx": ("v", 0), "vy": ("v", 1), "sxx": ("s", 0), "syy": ("s", 1), "sxy": ("s", 2),
+    "rho": ("rho", None), "p": ("p", None), "ed": ("ed", None), "mat": ("mat", None),
+    "vx": ("v", 0), "vy": ("v", 1), "sxx": ("s", 0), "syy": ("s", 1), "sxy": ("s", 2),
 }
 _NUMBER = {"int64": ("Int", 8), "int32": ("Int", 4), "int8": ("Char", 1), "float64": ("Float", 8)}
 
@@ -57,6 +59,42 @@ def check_writable(path: str, overwrite: bool) -> None:
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise OutputExists(f"{path}: folder {folder} does not exist")
+
+
+class WriteFailed(RuntimeError):
+    """The output cannot be written (the device is full, a quota is reached, the file went
+    away); raised on every rank together, before anything of the snapshot is written, or
+    after a write failed on this rank alone (:attr:`collective` False)."""
+
+    def __init__(self, message: str, collective: bool = True):
+        super().__init__(message)
+        self.collective = collective
+
+
+#: Bytes kept free beyond a snapshot's data: HDF5's object headers and attributes (about
+#: 1 KiB a dataset), the diagnostics appended with it and the XDMF file beside it.
+ROOM_MARGIN = 512 * 1024
+
+
+def free_bytes(path: str) -> float:
+    """Bytes free to an unprivileged writer on the device holding ``path`` (inf where the
+    device does not say)."""
+    try:
+        st = os.statvfs(os.path.dirname(os.path.abspath(path)))
+    except OSError:
+        return float("inf")
+    return float(st.f_bavail) * st.f_frsize
+
+
+def os_cause(exc: OSError) -> str:
+    """The cause of a failed write in a few words: HDF5's and MPI-IO's error stacks run over
+    several lines; a full device is named as such."""
+    text = " ".join(str(exc).split())
+    if getattr(exc, "errno", None) == 28 or "No space left" in text:
+        return "no space left on the device"
+    if "Disk quota" in text or getattr(exc, "errno", None) == 122:
+        return "disk quota exceeded"
+    return text
 
 
 class Output:
@@ -78,6 +116,8 @@ class Output:
         self.dist = dist
         #: the diagnostics datasets: name -> (units, description, components)
         self.diag = diagnostics or {k: (u, doc, 0) for k, (u, doc) in DIAG_FIELDS.items()}
+        #: the derived fields written and their constants (psph.derived), on the first snapshot
+        self._derived = None
         if append:
             self.f = h5py.File(path, "r+", driver="mpio", comm=dist.comm)
             return
@@ -98,15 +138,91 @@ class Output:
         g.attrs["records"] = 0
         self.f.flush()
 
-    def write_snapshot(self, sim, attrs: dict | None = None) -> str:
-        """Write the owned particles of every rank as one snapshot group; return its name.
+    def save(self, sim, records: dict, attrs: dict | None = None, snapshot: bool = True):
+        """Append the diagnostics ``records`` and write a snapshot (unless ``snapshot`` is
+        false), after checking, on every rank together, that the device has room for both.
 
-        ``attrs`` are extra attributes of the group (``guard``: the guard that stopped the
-        run at this snapshot)."""
+        Raises
+        ------
+        WriteFailed
+            On every rank, before anything is written, where the device holding the file has
+            less room than the snapshot needs; the file is left as it was.
+        """
         p, dist = sim.parts, self.dist
         n = p.n_owned
-        off = dist.exscan(n)
-        total = dist.allsum_int(n)
+        ng = int(np.count_nonzero(p.kind[:n] == 0))
+        xdmf = os.path.splitext(self.path)[0] + ".xdmf"
+        xdmf_bytes = os.path.getsize(xdmf) if dist.rank == 0 and os.path.exists(xdmf) else 0
+        # the counts, the room seen from each rank and rank 0's XDMF file, in one message
+        got = np.array(dist.allgather((ng, n - ng, free_bytes(self.path), xdmf_bytes)),
+                       float).reshape(-1, 4)
+        counts = got[:, :2].astype(np.int64)
+        if snapshot:
+            # the XDMF file is rewritten beside the old one, then renamed over it
+            need = int(counts.sum()) * self.row_bytes(sim) + ROOM_MARGIN + 1.2 * got[0, 3]
+            room = float(got[:, 2].min())
+            if room < need:
+                raise WriteFailed(f"{self.path}: no space left on the device for the next "
+                                  f"snapshot (it needs about {need / 1e6:.3g} MB, "
+                                  f"{room / 1e6:.3g} MB free)")
+        try:
+            self.append_diagnostics(records)
+            return self.write_snapshot(sim, attrs, counts) if snapshot else None
+        except OSError as exc:
+            raise WriteFailed(f"{self.path} failed on rank {dist.rank}: {os_cause(exc)}",
+                              collective=False) from None
+
+    def finish(self, attrs: dict, deposits: list, ek_over_peak: float) -> None:
+        """Write the run's closing attributes and deposits (:meth:`write_deposits`), then
+        close the file."""
+        try:
+            for k, v in attrs.items():
+                self.f.attrs[k] = v
+            self.write_deposits(deposits, ek_over_peak)
+            self.close()
+        except OSError as exc:
+            raise WriteFailed(f"{self.path} failed on rank {self.dist.rank}: {os_cause(exc)}",
+                              collective=False) from None
+
+    def row_bytes(self, sim) -> int:
+        """Bytes of one particle's row of a snapshot: the state and the derived fields."""
+        chosen = derived.chosen(sim.cfg)
+        state = sum(np.dtype(FIELDS[k].dtype).itemsize * FIELDS[k].width
+                    for k in snapshot_fields(sim.parts))
+        return state + 8 * sum(max(derived.DERIVED[k].ncomp, 1) for k in chosen)
+
+    def last_complete(self) -> str:
+        """``snapshot NNNNNN (t_b = ...)``: the newest complete snapshot, or ``no snapshot``."""
+        try:
+            names = complete_snapshots(self.f)
+            if names:
+                return f"snapshot {names[-1]} (t_b = {self.f['snapshots'][names[-1]].attrs['tb']:.4g})"
+        except (KeyError, ValueError, OSError):
+            pass
+        return "no snapshot"
+
+    def write_snapshot(self, sim, attrs: dict | None = None, counts=None) -> str:
+        """Write the owned particles of every rank as one snapshot group; return its name.
+
+        The granular rows come first (every rank's, in rank order), then the boundary rows,
+        so that each kind is one contiguous block (attribute ``n_granular``): the XDMF file
+        shows them as two grids.  The state fields (:data:`SNAPSHOT_FIELDS`) are followed by
+        the derived fields of ``output.fields`` (:mod:`psph.derived`).  ``attrs`` are extra
+        attributes of the group (``guard``: the guard that stopped the run at this
+        snapshot)."""
+        p, dist = sim.parts, self.dist
+        n = p.n_owned
+        if self._derived is None:
+            self._derived = (derived.chosen(sim.cfg), derived.constants(sim.cfg))
+        kind = p.kind[:n]
+        order = np.argsort(kind, kind="stable")
+        ng = int(np.count_nonzero(kind == 0))
+        if counts is None:
+            counts = np.array(dist.allgather((ng, n - ng)), np.int64).reshape(-1, 2)
+        tot_g, total = int(counts[:, 0].sum()), int(counts.sum())
+        # this rank's granular rows at off_g, its boundary rows at off_b
+        off_g = int(counts[:dist.rank, 0].sum())
+        off_b = tot_g + int(counts[:dist.rank, 1].sum())
         snaps = self.f["snapshots"]
         name = f"{next_snapshot_number(snaps):06d}"
         # built as an anonymous group and linked into /snapshots only once written and
@@ -118,17 +234,24 @@ class Output:
         g.attrs["step"] = sim.step_count
         g.attrs["dt"] = sim.dt
         g.attrs["outflow"] = dist.allsum_int(sim.n_outflow)
+        g.attrs["n_granular"] = tot_g
         for k, v in (attrs or {}).items():
             g.attrs[k] = v
-        for key in snapshot_fields(p):
-            f = FIELDS[key]
+        rows = {key: (np.full(n, dist.rank, np.int32) if key == "rank"
+                      else getattr(p, key)[:n]) for key in snapshot_fields(p)}
+        rows.update(derived.compute(self._derived[0], sim, self._derived[1]))
+        for key, data in rows.items():
+            f = FIELDS.get(key) or derived.DERIVED[key]
+            dtype = f.dtype if key in FIELDS else "float64"
             shape = (total,) if f.ncomp == 0 else (total, f.ncomp)
-            ds = g.create_dataset(key, shape=shape, dtype=f.dtype)
+            ds = g.create_dataset(key, shape=shape, dtype=dtype)
             ds.attrs["units"] = f.unit
             ds.attrs["description"] = f.doc
-            if n:
-                data = np.full(n, dist.rank, np.int32) if key == "rank" else getattr(p, key)[:n]
-                ds[off:off + n] = data
+            data = data[order]
+            if ng:
+                ds[off_g:off_g + ng] = data[:ng]
+            if n > ng:
+                ds[off_b:off_b + n - ng] = data[ng:]
         self.f.flush()
         # only now is the snapshot marked whole (files of older versions, written in place,
         # can hold a group without the mark, which readers skip)
@@ -185,49 +308,101 @@ class Output:
         g.attrs["records"] = n0 + k
         self.f.flush()
 
+    def write_deposits(self, deposits: list, ek_over_peak: float) -> None:
+        """The end's deposits (:func:`psph.diagnostics.deposit_report`, the same on every
+        rank) as the group ``/deposit``: one subgroup a body, its extents as attributes;
+        the first body's front and top also as the root attributes ``deposit_front`` and
+        ``deposit_top``, and E_k over its peak as ``ek_over_peak``."""
+        f = self.f
+        if "deposit" in f:
+            del f["deposit"]
+        g = f.create_group("deposit")
+        for k, b in enumerate(deposits):
+            sub = g.create_group(f"{k:02d}_{b['name']}".replace("/", "_"))
+            sub.attrs["name"] = b["name"]
+            sub.attrs["rule"] = b["rule"]
+            for key in ("back", "front", "top", "grains", "total"):
+                sub.attrs[key] = b[key]
+            if b["origin"] is not None:
+                sub.attrs["origin"] = np.asarray(b["origin"], float)
+        if deposits:
+            f.attrs["deposit_front"] = deposits[0]["front"]
+            f.attrs["deposit_top"] = deposits[0]["top"]
+        f.attrs["ek_over_peak"] = ek_over_peak
+        self.f.flush()
+
     def close(self) -> None:
         """Flush and close the file."""
         self.f.close()
 
 
+def _slab(loc: str, ds, r0: int, n: int, cols=None) -> str:
+    """An XDMF DataItem of rows [r0, r0 + n) of dataset ``ds`` (all its columns, or the one
+    column ``cols``)."""
+    num, prec = _NUMBER[str(ds.dtype)]
+    whole = " ".join(map(str, ds.shape))
+    if ds.ndim == 1:
+        sel, dims = f"{r0} 1 {n}", f"{n}"
+    elif cols is None:
+        sel, dims = f"{r0} 0 1 1 {n} {ds.shape[1]}", f"{n} {ds.shape[1]}"
+    else:
+        sel, dims = f"{r0} {cols} 1 1 {n} 1", f"{n} 1"
+    rank = ds.ndim if cols is None else 2
+    return (f'<DataItem ItemType="HyperSlab" Dimensions="{dims}" Type="HyperSlab">'
+            f'<DataItem Dimensions="3 {rank}" Format="XML">{sel}</DataItem>'
+            f'<DataItem Dimensions="{whole}" NumberType="{num}" Precision="{prec}" '
+            f'Format="HDF">{loc}/{ds.name.rsplit("/", 1)[1]}</DataItem></DataItem>')
+
+
+def _grid(g, loc: str, label: str, r0: int, n: int) -> str:
+    """One Polyvertex grid of rows [r0, r0 + n) of snapshot group ``g``."""
+    attrs = []
+    for lab, (key, col) in XDMF_SCALARS.items():
+        if key in g and not (key == "v" and "velocity" in g):
+            attrs.append((lab, "Scalar", _slab(loc, g[key], r0, n, col)))
+    for key, fdef in derived.DERIVED.items():
+        if key in g:
+            attrs.append((key, fdef.xdmf, _slab(loc, g[key], r0, n)))
+    for lab, value in (("time_s", g.attrs["time"]), ("tb", g.attrs["tb"])):
+        attrs.append((lab, "Scalar", f'<DataItem Dimensions="1" NumberType="Float" '
+                                     f'Precision="8" Format="XML">{float(value)!r}</DataItem>'))
+    body = "".join(f'<Attribute Name="{lab}" AttributeType="{typ}" '
+                   f'Center="{"Grid" if lab in ("time_s", "tb") else "Node"}">{item}</Attribute>'
+                   for lab, typ, item in attrs)
+    return (f'<Grid Name="{label}" GridType="Uniform">'
+            f'<Time Value="{float(g.attrs["time"])!r}"/>'
+            f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>'
+            f'<Geometry GeometryType="XY">{_slab(loc, g["x"], r0, n)}</Geometry>{body}</Grid>')
+
+
 def write_xdmf(h5path: str, f) -> str:
-    """Write ``RUN.xdmf`` beside ``RUN.h5``: a temporal collection of Polyvertex grids, one per
-    snapshot, with every scalar and each component of the vector and tensor fields.
+    """Write ``RUN.xdmf`` beside ``RUN.h5`` for ParaView and VisIt: a temporal collection
+    (times in seconds) of snapshots, each a spatial collection of two Polyvertex grids,
+    ``granular`` and ``boundary`` (the snapshot's two blocks of rows), with the scalars, the
+    velocity as a vector, the stress as a tensor, and t_b and the time in seconds as grid
+    values.
 
     Written to a temporary name and renamed, so a reader never sees half a file.
     """
     base = os.path.basename(h5path)
     xpath = os.path.splitext(h5path)[0] + ".xdmf"
-    grids = []
+    steps = []
     for name in complete_snapshots(f):
         g = f["snapshots"][name]
         n = g["id"].shape[0]
         loc = f"{base}:/snapshots/{name}"
-        attrs = []
-        for label, (ds, col) in XDMF_SCALARS.items():
-            if ds not in g:
-                continue
-            num, prec = _NUMBER[str(g[ds].dtype)]
-            if col is None:
-                item = (f'<DataItem Dimensions="{n}" NumberType="{num}" Precision="{prec}" '
-                        f'Format="HDF">{loc}/{ds}</DataItem>')
-            else:
-                ncomp = g[ds].shape[1]
-                item = (f'<DataItem ItemType="HyperSlab" Dimensions="{n} 1" Type="HyperSlab">'
-                        f'<DataItem Dimensions="3 2" Format="XML">0 {col} 1 1 {n} 1</DataItem>'
-                        f'<DataItem Dimensions="{n} {ncomp}" NumberType="{num}" '
-                        f'Precision="{prec}" Format="HDF">{loc}/{ds}</DataItem></DataItem>')
-            attrs.append(f'<Attribute Name="{label}" AttributeType="Scalar" Center="Node">'
-                         f'{item}</Attribute>')
-        grids.append(
-            f'<Grid Name="{name}" GridType="Uniform"><Time Value="{float(g.attrs["tb"])!r}"/>'
-            f'<Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>'
-            f'<Geometry GeometryType="XY"><DataItem Dimensions="{n} 2" NumberType="Float" '
-            f'Precision="8" Format="HDF">{loc}/x</DataItem></Geometry>'
-            + "".join(attrs) + "</Grid>")
-    text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0"><Domain>'
+        if "n_granular" in g.attrs:
+            ng = int(g.attrs["n_granular"])
+            parts = [(lab, r0, k) for lab, r0, k in (("granular", 0, ng),
+                                                     ("boundary", ng, n - ng)) if k > 0]
+        else:       # a file from before the kinds were written as two blocks
+            parts = [("particles", 0, n)]
+        steps.append(f'<Grid Name="{name}" GridType="Collection" CollectionType="Spatial">'
+                     f'<Time Value="{float(g.attrs["time"])!r}"/>'
+                     + "".join(_grid(g, loc, lab, r0, k) for lab, r0, k in parts) + "</Grid>")
+    text = ('<?xml version="1.0" ?>\n<Xdmf Version="2.0"><Domain>'
             '<Grid Name="psph" GridType="Collection" CollectionType="Temporal">\n'
-            + "\n".join(grids) + "\n</Grid></Domain></Xdmf>\n")
+            + "\n".join(steps) + "\n</Grid></Domain></Xdmf>\n")
     tmp = xpath + ".tmp"
     with open(tmp, "w") as fh:
         fh.write(text)
@@ -314,10 +489,18 @@ def read_snapshot(path: str, index: int | None = None):
         ``config`` (TOML text), ``my0``, ``attrs`` of the snapshot, its ``name``, and the
         particle arrays of :data:`SNAPSHOT_FIELDS`.
     """
-    with h5py.File(path, "r") as f:
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot be opened as a psph output file to restart from "
+                          f"({exc})") from None
+    with f:
+        if "snapshots" not in f or "config" not in f.attrs:
+            raise ConfigError(f"{path}: is an HDF5 file but not a psph output file (no "
+                              f"/snapshots or config): nothing to restart from")
         names = complete_snapshots(f)
         if not names:
-            raise OutputExists(f"{path}: holds no complete snapshot to restart from")
+            raise ConfigError(f"{path}: holds no complete snapshot to restart from")
         k = len(names) - 1 if index is None else index
         try:
             name = names[k]

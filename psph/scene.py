@@ -232,6 +232,13 @@ def granular_points(cfg: Config, bnd: np.ndarray):
     A body's points closer than 0.75 d to a boundary particle of ``bnd`` (a body laid on a
     sloping boundary, off the lattice) or than d/2 to a granular one placed before are
     dropped."""
+    pts, qs, mats, _ = _granular_parts(cfg, bnd)
+    return pts, qs, mats
+
+
+def _granular_parts(cfg: Config, bnd: np.ndarray):
+    """:func:`granular_points`, and the number of points of each part (the column, then
+    each body)."""
     sc, d = cfg.scene, cfg.sph.d
     pts, qs, mats = [], [], []
     if sc.column:
@@ -249,9 +256,28 @@ def granular_points(cfg: Config, bnd: np.ndarray):
         qs.append(body_overburden(cfg, body, bp))
         mats.append(np.full(len(bp), float(k)))
         placed = np.concatenate([placed, bp])
+    counts = [len(q) for q in qs]
     if not pts:
-        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
-    return np.concatenate(pts), np.concatenate(qs), np.concatenate(mats)
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0), counts
+    return np.concatenate(pts), np.concatenate(qs), np.concatenate(mats), counts
+
+
+def body_id_ranges(cfg: Config) -> list[tuple[str, int, int]]:
+    """(name, first id, end id) of each granular body: the column (``scene.column``, named
+    ``"column"``), then each ``[[body]]`` in turn; granular ids come first and in that order
+    (:func:`build`)."""
+    out, n = [], 0
+    if cfg.scene.column:
+        n = len(column_points(cfg))
+        out.append(("column", 0, n))
+    if cfg.bodies:
+        walls = wall_points(cfg)
+        bnd = np.concatenate([walls, *named_points(cfg, walls)])
+        _, _, _, counts = _granular_parts(cfg, bnd)
+        for body, c in zip(cfg.bodies, counts[1 if cfg.scene.column else 0:]):
+            out.append((body.name, n, n + c))
+            n += c
+    return out
 
 
 def named_id_ranges(cfg: Config) -> list[tuple[str, int, int, float]]:

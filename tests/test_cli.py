@@ -51,7 +51,9 @@ def test_short_run_writes_the_layout(tmp_path):
     out = tmp_path / "run.h5"
     r = psph(*TINY, "--output", str(out))
     assert r.returncode == 0, r.stderr
-    assert "deposit: runout" in r.stdout and "front of touching grains" in r.stdout
+    # t_b 0.1: the column is still collapsing, and the summary says so
+    assert "psph: done at t_b 0.100, still moving" in r.stdout
+    assert "extent (still moving) of the column, from the wall's foot: runout" in r.stdout
     with h5py.File(out, "r") as f:
         assert "[sph]" in f.attrs["config"] and f.attrs["psph_version"]
         assert 0 < f.attrs["deposit_front"] and 0 < f.attrs["deposit_top"]
@@ -118,3 +120,80 @@ def test_deposit_at_the_floor_end_is_reported(tmp_path):
     assert "warning: the deposit reaches the floor's end" in r.stderr
     r = psph(*TINY, "--output", str(tmp_path / "b.h5"))
     assert r.returncode == 0 and "warning" not in r.stderr
+
+
+def test_version():
+    from psph import __version__
+    r = psph("--version")
+    assert r.returncode == 0 and r.stdout.strip() == f"psph {__version__}"
+
+
+@pytest.mark.parametrize("key, hint", [("sph.sc=30", "did you mean sph.cs?"),
+                                       ("time.tb_edn=2", "did you mean time.tb_end?"),
+                                       ("sph.phi_deg=30", "did you mean material.phi_deg?"),
+                                       ("materal.mu_s=0.4", "did you mean material?")])
+def test_a_misspelt_key_gets_did_you_mean(key, hint):
+    r = psph("--set", key)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and hint in lines[0], r.stderr
+
+
+def test_set_without_equals_is_named():
+    r = psph("--set", "sph.d", "3e-3")
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1
+    assert "--set sph.d: expected --set section.key=value with an '='" in lines[0]
+    assert "write --set sph.d=VALUE" in lines[0]
+
+
+def test_quiet_hides_progress_but_not_the_summary(tmp_path):
+    r = psph(*TINY, "--quiet", "--output", str(tmp_path / "q.h5"))
+    assert r.returncode == 0, r.stderr
+    assert "particle-steps/s  ETA" not in r.stdout and "granular +" not in r.stdout
+    assert r.stdout.startswith("psph: done at t_b 0.100") and "runout" in r.stdout
+
+
+def test_a_stop_before_rest_says_so(tmp_path):
+    out = tmp_path / "cut.h5"
+    r = psph(*TINY, "--set", "time.max_steps=40", "--set", "time.tb_end=1",
+             "--output", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "still moving" in r.stdout and "extent (still moving)" in r.stdout
+    assert "deposit of" not in r.stdout
+    with h5py.File(out, "r") as f:
+        assert f.attrs["ek_over_peak"] > 1e-3
+
+
+def test_a_restart_file_that_does_not_open_is_named(tmp_path):
+    bad = tmp_path / "not_a_run.h5"
+    bad.write_bytes(b"not hdf5 at all")
+    r = psph("--restart", str(bad))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and str(bad) in lines[0]
+    other = tmp_path / "other.h5"
+    with h5py.File(other, "w") as f:
+        f["x"] = 1
+    r = psph("--restart", str(other))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and str(other) in lines[0]
+    assert "not a psph output file" in lines[0]
+
+
+def test_docs_help_and_check():
+    r = subprocess.run([sys.executable, "-m", "psph.docs", "--help"], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0 and "--check" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "psph.docs", "--check"], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout
+
+
+def test_docs_check_names_a_stale_page(tmp_path):
+    from psph import docs
+    (tmp_path / "docs").mkdir()
+    docs.write(str(tmp_path))
+    assert docs.main(["--check", "--root", str(tmp_path)]) == 0
+    (tmp_path / "docs" / "output.md").write_text("old\n")
+    assert docs.stale(str(tmp_path)) == ["docs/output.md"]
+    assert docs.main(["--check", "--root", str(tmp_path)]) == 1
+    assert (tmp_path / "docs" / "output.md").read_text() == "old\n"

@@ -114,7 +114,7 @@ def test_a_snapshot_a_kill_left_unreadable_is_skipped_and_the_restart_goes_on(se
     for k in ("step", "time", "runout", "height", "max_speed"):
         assert np.array_equal(da[k], db[k]), k
     with open(str(copy).replace(".h5", ".xdmf")) as fh:
-        grids = [e.get("Name") for e in ET.fromstring(fh.read()).iter("Grid")][1:]
+        grids = [e.get("Name") for e in ET.fromstring(fh.read()).findall("./Domain/Grid/Grid")]
     assert grids == got
 
 
@@ -164,23 +164,40 @@ def test_restart_refuses_physics_changes(serial_run):
 def test_xdmf_points_at_datasets_of_matching_shape(serial_run):
     xdmf = str(serial_run).replace(".h5", ".xdmf")
     root = ET.parse(xdmf).getroot()
-    grids = root.findall("./Domain/Grid/Grid")
+    steps = root.findall("./Domain/Grid/Grid")
     with h5py.File(serial_run, "r") as f:
-        assert len(grids) == len(f["snapshots"])
-        for grid in grids:
-            n = int(grid.find("Topology").get("NumberOfElements"))
-            assert grid.find("Topology").get("TopologyType") == "Polyvertex"
-            float(grid.find("Time").get("Value"))
-            items = grid.findall(".//DataItem[@Format='HDF']")
-            names = {a.get("Name") for a in grid.findall("Attribute")}
-            # the default scene's Maxwell model holds no dilatancy strain: nothing points at it
-            assert names == {"id", "kind", "rank", "rho", "p", "vx", "vy", "sxx", "syy", "sxy"}
-            assert len(items) == 1 + len(names)
-            for item in items:
-                fname, dset = item.text.strip().split(":")
-                assert fname == os.path.basename(serial_run)
-                dims = tuple(int(v) for v in item.get("Dimensions").split())
-                assert f[dset].shape == dims and dims[0] == n
+        assert len(steps) == len(f["snapshots"])
+        for step in steps:
+            g = f["snapshots"][step.get("Name")]
+            assert step.get("CollectionType") == "Spatial"
+            # the time in seconds, t_b beside it
+            assert float(step.find("Time").get("Value")) == g.attrs["time"]
+            kinds = g["kind"][:]
+            ng = int(g.attrs["n_granular"])
+            assert (kinds[:ng] == 0).all() and (kinds[ng:] == 1).all()
+            grids = step.findall("Grid")
+            assert [e.get("Name") for e in grids] == ["granular", "boundary"]
+            for grid, n in zip(grids, (ng, len(kinds) - ng)):
+                assert int(grid.find("Topology").get("NumberOfElements")) == n
+                assert grid.find("Topology").get("TopologyType") == "Polyvertex"
+                attrs = {a.get("Name"): a for a in grid.findall("Attribute")}
+                # the default test scene's Maxwell model holds no dilatancy strain
+                assert {"id", "kind", "rank", "rho", "p", "sxx", "syy", "sxy", "velocity",
+                        "stress", "speed", "tb", "time_s"} <= set(attrs)
+                assert "ed" not in attrs and "vx" not in attrs
+                assert attrs["velocity"].get("AttributeType") == "Vector"
+                assert attrs["stress"].get("AttributeType") == "Tensor"
+                for slab in grid.iter("DataItem"):
+                    if slab.get("ItemType") != "HyperSlab":
+                        continue
+                    sel, data = slab.findall("DataItem")
+                    fname, dset = data.text.strip().split(":")
+                    assert fname == os.path.basename(serial_run)
+                    whole = tuple(int(v) for v in data.get("Dimensions").split())
+                    assert f[dset].shape == whole
+                    start, stride, count = np.array(sel.text.split(), int).reshape(3, -1)
+                    assert count[0] == n and start[0] + count[0] <= whole[0]
+                    assert tuple(int(v) for v in slab.get("Dimensions").split())[0] == n
 
 
 def completed_snapshots(xdmf):
@@ -251,3 +268,43 @@ def test_snapshots_hold_only_the_fields_the_physics_needs(tmp_path, psi, has_ed)
             assert {"id", "kind", "rank", "x", "v", "vp", "rho", "rhop", "p", "s", "m"} <= set(g)
     with open(str(out).replace(".h5", ".xdmf")) as fh:
         assert ('Name="ed"' in fh.read()) == has_ed
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 3 MB tmpfs (mounting needs root: skipped elsewhere), unmounted afterwards."""
+    where = tmp_path / "disk"
+    where.mkdir()
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=3m", "tmpfs", str(where)],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({r.stderr.strip() or 'not root'})")
+    try:
+        yield where
+    finally:
+        subprocess.run(["umount", "-l", str(where)], capture_output=True)
+
+
+@needs_mpi
+def test_a_full_disk_stops_every_rank_with_one_line(small_disk, tmp_path):
+    out = small_disk / "run.h5"
+    r = psph("--quiet", "--set", "sph.d=2.5e-3", "--set", "sph.cs=20.0", "--set",
+             "time.tb_end=2.0", "--set", "output.snapshot_every_tb=0.05", "--output", str(out),
+             mpi=2, timeout=300)
+    assert r.returncode == 4, r.stderr
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, r.stderr
+    line = lines[0]
+    assert line.startswith(f"psph: error: writing {out}: no space left on the device")
+    last = line.split("the last complete snapshot ")[1].split()[0]
+    # the snapshots already written are whole, the one named is the last, and it restarts
+    copy = tmp_path / "copy.h5"
+    shutil.copy(out, copy)
+    with h5py.File(copy, "r") as f:
+        from psph.io import complete_snapshots
+        names = complete_snapshots(f)
+        assert names[-1] == last and len(names) >= 3 and names == sorted(f["snapshots"])
+        tb = float(f["snapshots"][last].attrs["tb"])
+    r = psph("--quiet", "--restart", str(copy), "--set", f"time.tb_end={tb + 0.1}", mpi=2)
+    assert r.returncode == 0, r.stderr
+    assert "psph: done at t_b" in r.stdout
