@@ -104,10 +104,13 @@ class Result:
         ``"guard"`` (a run-time guard stopped it; ``summary["guard"]`` names it).
     summary : dict
         The driver's summary (steps, wall time, final record, time per phase, ...).
+    rank : int
+        This process's rank (under mpirun every rank holds the same Result; print on 0).
     """
 
-    def __init__(self, cfg: Config, path, summary: dict, tmpdir=None):
+    def __init__(self, cfg: Config, path, summary: dict, tmpdir=None, rank: int = 0):
         self.config = cfg
+        self.rank = rank
         self.path = path
         self._tmpdir = tmpdir          # kept alive as long as the Result
         self.summary = {k: v for k, v in summary.items() if k not in ("sim", "diag")}
@@ -238,7 +241,7 @@ def run(scene=None, set=None, output=None, *, overwrite: bool = False,
     if summary.get("write_error"):
         from .io import WriteFailed
         raise WriteFailed(summary["write_error"])
-    return Result(cfg, output, summary, tmp)
+    return Result(cfg, output, summary, tmp, dist.rank)
 
 
 def scene_dict(path: str) -> dict:

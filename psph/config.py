@@ -317,8 +317,10 @@ def did_you_mean(word: str, known, section: str | None = None) -> str:
 
 def _parse_override(text: str):
     if "=" not in text:
-        raise ConfigError(f"--set {text!r}: expected section.key=value with an '=' "
-                          f"(write --set {text.strip()}=VALUE, not --set {text.strip()} VALUE)")
+        key = text.strip()
+        hint = (f" (write --set {key}=VALUE, not --set {key} VALUE)"
+                if key.isprintable() and " " not in key else "")
+        raise ConfigError(f"--set {text!r}: expected section.key=value with an '='{hint}")
     if "." not in text.split("=", 1)[0]:
         raise ConfigError(f"--set {text!r}: expected section.key=value")
     name, raw = text.split("=", 1)

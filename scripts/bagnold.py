@@ -14,19 +14,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
-import tempfile
 
-import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from psph.config import load  # noqa: E402
-from psph.decomposition import Distributor  # noqa: E402
-from psph.driver import run  # noqa: E402
-from psph.io import complete_snapshots  # noqa: E402
+import psph
+from psph.config import load
 
 
 def bagnold(y, depth, theta_deg, mu_s, mu_2, i0, grain_d, rho0, rho_s, g):
@@ -52,10 +45,8 @@ def main() -> None:
     mat, sc = cfg.material, cfg.scene
     if not mat.mu_s < math.tan(math.radians(a.theta)) < mat.mu_2:
         sys.exit(f"bagnold: tan(theta) must lie between mu_s = {mat.mu_s} and mu_2 = {mat.mu_2}")
-    dist = Distributor()
-    path = os.path.join(tempfile.mkdtemp(), "bagnold.h5")
-    run(cfg, dist, path, quiet=True)
-    if dist.rank:
+    result = psph.run({}, set=base + a.overrides)
+    if result.rank:
         return
     depth = sc.height
     dy = cfg.sph.d * math.sqrt(3.0) / 2.0 if sc.lattice == "hex" else cfg.sph.d
@@ -64,19 +55,18 @@ def main() -> None:
     u_top = float(bagnold(np.array([depth]), *args)[0])
     print(f"theta {a.theta} deg: analytic depth-averaged speed {0.6 * u_top:.4g} m/s, "
           f"surface {u_top:.4g} m/s")
-    with h5py.File(path, "r") as f:
-        for name in complete_snapshots(f):
-            g = f["snapshots"][name]
-            gran = g["kind"][:] == 0
-            x, v = g["x"][:][gran], g["v"][:][gran]
-            rows = np.floor(x[:, 1] / dy).astype(int)
-            keep = [r for r in range(int(round(depth / dy))) if np.any(rows == r)]
-            prof = np.array([v[rows == r, 0].mean() for r in keep])
-            yr = (np.array(keep) + 0.5) * dy
-            rms = np.sqrt(np.mean((prof - bagnold(yr, *args)) ** 2)) / u_top
-            print(f"t_b {g.attrs['tb']:6.2f}  mean u {v[:, 0].mean():8.4f} m/s "
-                  f"({v[:, 0].mean() / (0.6 * u_top):6.3f} of analytic)  profile RMS "
-                  f"{rms:6.3f} of the surface speed  top {x[:, 1].max() * 1e3:6.2f} mm")
+    for k in range(len(result.snapshots)):
+        g = result.snapshots[k]
+        gran = g["kind"] == 0
+        x, v = g["x"][gran], g["v"][gran]
+        rows = np.floor(x[:, 1] / dy).astype(int)
+        keep = [r for r in range(int(round(depth / dy))) if np.any(rows == r)]
+        prof = np.array([v[rows == r, 0].mean() for r in keep])
+        yr = (np.array(keep) + 0.5) * dy
+        rms = np.sqrt(np.mean((prof - bagnold(yr, *args)) ** 2)) / u_top
+        print(f"t_b {g['tb']:6.2f}  mean u {v[:, 0].mean():8.4f} m/s "
+              f"({v[:, 0].mean() / (0.6 * u_top):6.3f} of analytic)  profile RMS "
+              f"{rms:6.3f} of the surface speed  top {x[:, 1].max() * 1e3:6.2f} mm")
 
 
 if __name__ == "__main__":

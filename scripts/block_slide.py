@@ -27,23 +27,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
-import sys
-import tempfile
 import multiprocessing
 from concurrent.futures import ProcessPoolExecutor
 
-import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-from psph.config import load  # noqa: E402
-from psph.decomposition import Distributor  # noqa: E402
-from psph.driver import run  # noqa: E402
-from psph.io import complete_snapshots  # noqa: E402
-from psph.physics import yield_surface  # noqa: E402
+import psph
+from psph.config import load
+from psph.physics import yield_surface
 
 PHI = 28.0
 LENGTH, HEIGHT = 0.05, 0.01
@@ -66,34 +58,36 @@ def simple_shear_friction(cfg) -> float:
     return yield_surface.n_invariant(cfg) * alpha
 
 
+def block_keys(theta: float, d: float, cs: float, overrides=()) -> list[str]:
+    """The block's keys over the schema's defaults (docs/validation.md §7)."""
+    return [f"scene.length={LENGTH!r}", f"scene.height={HEIGHT!r}", f"sph.d={d!r}",
+            f"sph.cs={cs!r}", 'scene.walls=["floor"]', "scene.floor_length=1.0",
+            'material.model="drucker_prager"', f"material.phi_deg={PHI}",
+            'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
+            "time.tb_end=5", "output.snapshot_every_tb=0.5",
+            "scene.contact_friction=0.0", "scene.contact_damping=0.0", *overrides]
+
+
 def block_config(theta: float, d: float, cs: float, overrides=()):
     """The block's configuration (docs/validation.md §7)."""
-    return load(None, [f"scene.length={LENGTH!r}", f"scene.height={HEIGHT!r}", f"sph.d={d!r}",
-                       f"sph.cs={cs!r}", 'scene.walls=["floor"]', "scene.floor_length=1.0",
-                       'material.model="drucker_prager"', f"material.phi_deg={PHI}",
-                       'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
-                       "time.tb_end=5", "output.snapshot_every_tb=0.5",
-                       "scene.contact_friction=0.0",
-                       "scene.contact_damping=0.0", *overrides])
+    return load(None, block_keys(theta, d, cs, overrides))
 
 
-def one_block(theta: float, d: float, k: int, overrides=(), dist=None) -> dict:
-    """Run one draw (Cs = 20 (1 + k 1e-5) m/s) on ``dist`` (default: a Distributor on
-    COMM_WORLD) and measure it: ``acc`` (m/s^2), ``ratio`` to the model's value
-    g (sin theta - cos theta mu_b) (:func:`simple_shear_friction`) and ``mu``, the floor's
-    friction over the run's three thirds."""
+def one_block(theta: float, d: float, k: int, overrides=(), comm=None) -> dict:
+    """Run one draw (Cs = 20 (1 + k 1e-5) m/s) in this process (:func:`psph.run`, on the
+    ranks of ``comm``, default COMM_WORLD) and measure it: ``acc`` (m/s^2), ``ratio`` to the
+    model's value g (sin theta - cos theta mu_b) (:func:`simple_shear_friction`) and ``mu``,
+    the floor's friction over the run's three thirds."""
     cfg = block_config(theta, d, 20.0 * (1.0 + k * 1e-5), overrides)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "block.h5")
-        run(cfg, dist or Distributor(), path, quiet=True)
-        t, xc = [], []
-        with h5py.File(path, "r") as f:
-            for n in complete_snapshots(f):
-                g = f["snapshots"][n]
-                t.append(g.attrs["time"])
-                xc.append(g["x"][:][g["kind"][:] == 0][:, 0].mean())
-            dg = f["diagnostics"]
-            tt, force = dg["time"][:], dg["force/floor"][:]
+    result = psph.run({}, set=block_keys(theta, d, 20.0 * (1.0 + k * 1e-5), overrides),
+                      comm=comm)
+    snaps = result.snapshots
+    t, xc = [], []
+    for n in range(len(snaps)):
+        g = snaps[n]
+        t.append(g["time"])
+        xc.append(g["x"][g["kind"] == 0][:, 0].mean())
+    tt, force = result.diagnostics["time"], result.forces["floor"]
     model = sliding_acceleration(theta, simple_shear_friction(cfg), cfg.scene.g)
     acc = 2.0 * np.polyfit(t, xc, 2)[0]
     thirds = np.array_split(np.arange(len(tt)), 3)

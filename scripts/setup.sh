@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Idempotent set-up for psph: Debian's MPICH and parallel HDF5, then a virtual
-# environment in .venv/ with mpi4py and h5py built against them, numba and pytest.
+# Idempotent set-up for psph: Debian's MPICH, parallel HDF5 and ffmpeg (movies), then a
+# virtual environment in .venv/ with mpi4py and h5py built against them, numba, pytest,
+# matplotlib and the vtk wheel (ParaView's reader, for the test that reads the XDMF file).
 # Quick (well under a second) when everything is already in place.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -15,7 +16,7 @@ fi
 log() { printf 'psph setup: %s\n' "$*" >&2; }
 as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
 
-pkgs="mpich libmpich-dev libhdf5-mpich-dev pkg-config gcc"
+pkgs="mpich libmpich-dev libhdf5-mpich-dev pkg-config gcc ffmpeg"
 py=${PYTHON:-python3}
 if ! command -v "$py" >/dev/null; then pkgs="$pkgs python3"; fi
 if command -v "$py" >/dev/null; then
@@ -55,6 +56,9 @@ if ! .venv/bin/python -c 'import h5py, sys; sys.exit(not h5py.get_config().mpi)'
 fi
 .venv/bin/python -c 'import h5py, sys; sys.exit(not h5py.get_config().mpi)' \
   || { log "h5py was built without MPI"; exit 1; }
+
+# the vtk wheel is optional: without it the ParaView test is skipped with a message
+pip install "vtk>=9.3" || log "the vtk wheel could not be installed: tests/test_paraview.py will be skipped"
 
 pip install --no-deps --no-build-isolation -e .
 echo "$want" > "$stamp"

@@ -64,3 +64,39 @@ def test_bad_input_raises_before_any_work(tmp_path):
         psph.run(None, set={"sph.sc": 30.0})
     with pytest.raises(ConfigError, match="expected a TOML file"):
         psph.run(42)
+
+
+def test_the_example_of_docs_api_runs(tmp_path, monkeypatch):
+    import os
+    import re
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(root, "docs", "api.md")) as fh:
+        blocks = re.findall(r"```python\n(.*?)```", fh.read(), re.S)
+    assert blocks
+    monkeypatch.chdir(tmp_path)
+    scope = {}
+    exec(compile("\n".join(blocks), "docs/api.md", "exec"), scope)
+    assert scope["result"].status == "done" and scope["grains"].sum() > 100
+
+
+@pytest.mark.mpi(min_size=2)
+def test_psph_run_under_mpirun_gives_every_rank_the_one_rank_answer():
+    from mpi4py import MPI
+    comm = MPI.COMM_WORLD
+    sets = {"sph.d": 4e-3, "time.tb_end": 0.3}
+    result = psph.run(None, set=sets, comm=comm)
+    assert result.status == "done" and result.rank == comm.rank
+    series = comm.allgather(result.ek)
+    assert all(np.array_equal(series[0], s) for s in series)
+    with h5py.File(result.path, "r") as f:
+        assert f.attrs["n_ranks"] == comm.size
+    if comm.rank == 0:
+        # the state is the same bits on any number of ranks; the diagnostics' sums over
+        # ranks are the same to rounding
+        alone = psph.run(None, set=sets, comm=MPI.COMM_SELF)
+        assert np.allclose(alone.ek, result.ek, rtol=1e-12, atol=0)
+        a, b = alone.snapshots[-1], result.snapshots[-1]
+        oa, ob = np.argsort(a["id"]), np.argsort(b["id"])
+        for k in ("x", "v", "rho", "s"):
+            assert np.array_equal(a[k][oa], b[k][ob]), k
+    comm.barrier()

@@ -15,13 +15,24 @@ from test_cli import ROOT, psph
 COARSE = ["--set", "sph.d=4e-3"]
 
 
-def packed_extent(x, d):
-    """min x - d/2, max x + d/2, max y + d/2 over the grains with at least two others within
-    1.5 d (pairwise, independent of the connected-deposit walk)."""
-    r2 = ((x[:, None, :] - x[None, :, :]) ** 2).sum(axis=2)
-    packed = ((r2 < (1.5 * d) ** 2).sum(axis=1) - 1) >= 2
-    return (x[packed, 0].min() - d / 2, x[packed, 0].max() + d / 2,
-            x[packed, 1].max() + d / 2)
+def component_extent(x, d, origin=None):
+    """min x - d/2, max x + d/2, max y + d/2 of a group of grains linked by neighbours closer
+    than 1.5 d, found from the pairwise distances by label propagation (independent of the
+    cell-list walk of psph.diagnostics): the group of the grain nearest ``origin``, or the
+    largest group."""
+    near = ((x[:, None, :] - x[None, :, :]) ** 2).sum(axis=2) < (1.5 * d) ** 2
+    label = np.arange(len(x))
+    while True:
+        new = np.where(near, label[None, :], len(x)).min(axis=1)
+        if np.array_equal(new, label):
+            break
+        label = new
+    if origin is None:
+        pick = np.bincount(label).argmax()
+    else:
+        pick = label[np.argmin(np.hypot(x[:, 0] - origin[0], x[:, 1] - origin[1]))]
+    g = label == pick
+    return x[g, 0].min() - d / 2, x[g, 0].max() + d / 2, x[g, 1].max() + d / 2, int(g.sum())
 
 
 def run_scene(tmp_path, scene, *sets):
@@ -45,12 +56,12 @@ def test_a_free_column_is_measured_both_ways_from_its_centre(tmp_path):
     (b,) = bodies
     d, L0 = 4e-3, 0.1
     assert b["rule"] == "centre" and np.allclose(b["origin"], (L0 / 2, 0.0))
-    back, front, top = packed_extent(x, d)
-    assert abs(b["front"] - front) <= 2 * d and abs(b["back"] - back) <= 2 * d
-    assert abs(b["top"] - top) <= 2 * d
-    # it spreads both ways, about evenly, from where it stood
+    back, front, top, n = component_extent(x, d, origin=(L0 / 2, 0.0))
+    assert (b["back"], b["front"], b["top"], b["grains"]) == (back, front, top, n)
+    # it spreads both ways from where it stood, about evenly: each front is set by its last
+    # few grains, one draw of a spread up to 0.11 L0 wide (docs/scenes.md)
     assert b["back"] < -0.01 and b["front"] > L0 + 0.01
-    assert abs((b["back"] + b["front"]) / 2 - L0 / 2) < 0.05 * L0
+    assert abs((b["back"] + b["front"]) / 2 - L0 / 2) < 0.1 * L0
     assert root["deposit_front"] == b["front"]
     m = re.search(r"fronts ([\d.]+) mm to the left and ([\d.]+) mm to the right", stdout)
     assert m, stdout
@@ -67,8 +78,8 @@ def test_a_body_on_the_chute_is_measured_by_its_main_mass(tmp_path):
     (b,) = bodies
     d = 4e-3
     assert b["name"] == "release" and b["rule"] == "main mass"
-    back, front, top = packed_extent(x, d)
-    assert abs(b["front"] - front) <= 2 * d and abs(b["back"] - back) <= 2 * d
+    back, front, top, n = component_extent(x, d)
+    assert (b["back"], b["front"], b["top"], b["grains"]) == (back, front, top, n)
     # released at t_b 0.5 from behind the gate at x = -0.26 m: it has slid past it
     assert b["front"] > -0.26 + 0.01 and b["back"] >= -0.38 - d
     assert b["grains"] >= 0.95 * b["total"]
@@ -83,8 +94,8 @@ def test_a_column_against_a_wall_is_measured_from_its_foot(tmp_path):
     (b,) = bodies
     d = 4e-3
     assert b["rule"] == "foot" and np.allclose(b["origin"], (0.0, 0.0))
-    back, front, top = packed_extent(x, d)
-    assert abs(b["front"] - front) <= 2 * d and abs(b["top"] - top) <= 2 * d
+    back, front, top, n = component_extent(x, d, origin=(0.0, 0.0))
+    assert (b["back"], b["front"], b["top"], b["grains"]) == (back, front, top, n)
     # held by the wall at x = 0 and the barrier's face at x = 0.2 m
     assert b["back"] >= -d and b["front"] <= 0.2 + d
     m = re.search(r"from the wall's foot: runout ([\d.]+) mm", stdout)

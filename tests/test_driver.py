@@ -61,8 +61,9 @@ def start(path, ranks, tb_end, sig_after=None, extra=()):
                             stderr=subprocess.PIPE, text=True)
 
 
-@pytest.mark.parametrize("ranks, sig, status", [(1, signal.SIGINT, 130),
-                                                (2, signal.SIGTERM, 143)])
+@pytest.mark.parametrize("ranks, sig, status", [
+    (1, signal.SIGINT, 130),
+    pytest.param(2, signal.SIGTERM, 143, marks=pytest.mark.full)])
 def test_a_signal_stops_every_rank_with_a_restartable_snapshot(tmp_path, ranks, sig, status):
     if ranks > 1 and MPIRUN is None:
         pytest.skip("no mpirun")

@@ -11,6 +11,7 @@ import sys
 
 import h5py
 import numpy as np
+import pytest
 
 from psph.diagnostics import connected_deposit
 from psph.io import complete_snapshots, read_diagnostics
@@ -19,6 +20,7 @@ from conftest import ensemble_cs, run_all
 from test_cli import ROOT
 
 
+@pytest.mark.full
 def test_a_free_column_spreads_symmetrically_and_comes_to_rest(tmp_path):
     d, L0, mid = 2e-3, 0.1, 0.05
     paths = [tmp_path / f"free{k}.h5" for k in range(3)]

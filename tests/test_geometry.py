@@ -311,6 +311,7 @@ def test_a_column_at_rest_between_a_wall_and_a_named_boundary_balances():
     np.testing.assert_allclose(left[:, 0], -side[:, 0], rtol=0.01)
 
 
+@pytest.mark.full
 def test_a_restart_across_a_gate_is_bitwise(tmp_path):
     # the chute, coarse: snapshots every 0.25 t_b, its gate opens at 0.5; a restart from the
     # snapshot at t_b = 0.25 (gate closed) opens it at the same step, and one from t_b = 0.75

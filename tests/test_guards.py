@@ -93,7 +93,7 @@ def one_error_line(stderr):
     return lines[0]
 
 
-@pytest.mark.parametrize("ranks", [1, 2])
+@pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.full)])
 @pytest.mark.parametrize("guard", list(TRIGGERS))
 def test_a_run_made_to_trip_a_guard_stops_with_one_line(tmp_path, guard, ranks):
     if ranks > 1 and MPIRUN is None:

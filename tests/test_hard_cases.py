@@ -14,6 +14,7 @@ from test_cli import MPIRUN  # noqa: E402
 QUICK = [name for name, (_, quick) in hard_cases.CASES.items() if quick]
 
 
+@pytest.mark.full
 @pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
 @pytest.mark.parametrize("name", QUICK)
 def test_hard_case_passes(name, tmp_path):

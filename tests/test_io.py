@@ -209,7 +209,8 @@ def completed_snapshots(xdmf):
         return 0
 
 
-@pytest.mark.parametrize("ranks, wait_for, extra", [(1, 2, 0.0), (1, 3, 0.7), (2, 2, 0.3)])
+@pytest.mark.parametrize("ranks, wait_for, extra", [
+    (1, 2, 0.0), (1, 3, 0.7), pytest.param(2, 2, 0.3, marks=pytest.mark.full)])
 def test_sigkill_leaves_a_readable_file(tmp_path, ranks, wait_for, extra):
     if ranks > 1 and MPIRUN is None:
         pytest.skip("no mpirun")

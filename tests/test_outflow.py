@@ -68,6 +68,7 @@ def test_the_summary_prints_the_outflow(tmp_path):
     assert "grains removed" in r.stdout
 
 
+@pytest.mark.full
 @needs_mpi
 def test_an_open_domain_is_bitwise_the_same_on_two_ranks(open_run, tmp_path):
     two = tmp_path / "two.h5"

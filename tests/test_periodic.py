@@ -106,6 +106,7 @@ def test_too_many_ranks_for_the_period_ends_every_rank():
 FLOW = LAYER + ["scene.slope_deg=40", "time.tb_end=4", "output.snapshot_every_tb=1"]
 
 
+@pytest.mark.full
 @needs_mpi
 def test_a_periodic_flow_is_bitwise_the_same_on_one_and_two_ranks(tmp_path):
     one, two = tmp_path / "one.h5", tmp_path / "two.h5"

@@ -51,6 +51,7 @@ def layer(wall_velocity, cs):
     return np.mean(bottom), np.mean(top), np.abs(p.owned("v")[p.owned("kind") != 0]).max()
 
 
+@pytest.mark.full
 @pytest.mark.parametrize("wall_velocity", ["rest", "no_slip"])
 def test_a_layer_on_a_slope_slips_less_on_a_no_slip_floor(wall_velocity):
     # mu(I) on 25 deg (tan 25 = 0.466 > mu_s), h = 1.3 d: on walls at rest the layer slides

@@ -5,6 +5,7 @@ import sys
 
 import h5py
 import numpy as np
+import pytest
 
 from psph.config import load
 from psph.diagnostics import outside_level
@@ -26,6 +27,7 @@ def run_scene(tmp_path, name, *sets):
     return str(out)
 
 
+@pytest.mark.full
 def test_a_bank_steeper_than_phi_fails_and_a_flatter_one_stands(tmp_path):
     # mu_s = 0.38: phi = atan(mu_s) = 20.8 deg; the banks' faces are 40 and 15 deg
     path = run_scene(tmp_path, "slope_failure", "--set", "time.tb_end=6.0")
@@ -36,6 +38,7 @@ def test_a_bank_steeper_than_phi_fails_and_a_flatter_one_stands(tmp_path):
     assert gentle["max_moved_d"] < 0.5
 
 
+@pytest.mark.full
 def test_the_barrier_feels_the_flow_as_its_momentum_flux(tmp_path):
     path = run_scene(tmp_path, "barrier_impact", "--set", "time.tb_end=3.0")
     with h5py.File(path, "r") as f:
@@ -55,6 +58,7 @@ def test_the_barrier_feels_the_flow_as_its_momentum_flux(tmp_path):
     assert (tmp_path / "barrier_impact-forces.png").exists()
 
 
+@pytest.mark.full
 def test_the_chute_flow_passes_its_gate_and_reaches_the_obstacle(tmp_path):
     path = run_scene(tmp_path, "chute_obstacle", "--set", "time.tb_end=8.0")
     with h5py.File(path, "r") as f:
@@ -71,6 +75,7 @@ def test_the_chute_flow_passes_its_gate_and_reaches_the_obstacle(tmp_path):
     assert rec["outflow"][-1] == 0
 
 
+@pytest.mark.full
 def test_a_steep_bank_of_a_rougher_sand_stands(tmp_path):
     # the same 40 deg bank with a friction of its own, mu_s = 1.0 (45 deg): it stands, beside
     # the failure of test_a_bank_steeper_than_phi_fails_and_a_flatter_one_stands; and the run

@@ -56,6 +56,7 @@ def test_potential_energy_on_a_slope_is_the_height_against_gravity():
     assert rec["Ep"] == pytest.approx(1.0 - m * 0.01 * math.sin(math.radians(20)) / diag.my0)
 
 
+@pytest.mark.full
 def test_a_block_slides_down_a_steep_slope_slower_than_the_model_allows():
     # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg, 20 d deep.  A
     # rigid-plastic block would accelerate at g (sin theta - cos theta mu_b) with mu_b =
@@ -69,8 +70,9 @@ def test_a_block_slides_down_a_steep_slope_slower_than_the_model_allows():
     # third of the run the floor's mu_eff = F_x / |F_y| must lie between mu_b and 1.1 mu_b
     # (measured 0.465-0.474 at 10, 20 and 40 d).  Without the Coulomb friction of lone
     # grains (D27): the check is of the stress model.
+    from mpi4py import MPI
     theta, phi = 33.0, block_slide.PHI
-    runs = [block_slide.one_block(theta, 5e-4, k, dist=serial_dist()) for k in (-1, 1)]
+    runs = [block_slide.one_block(theta, 5e-4, k, comm=MPI.COMM_SELF) for k in (-1, 1)]
     ratio = float(np.mean([r["ratio"] for r in runs]))
     mu_b = block_slide.simple_shear_friction(block_slide.block_config(theta, 5e-4, 20.0))
     assert mu_b == pytest.approx(0.4531, abs=1e-4)
@@ -103,6 +105,7 @@ def _layer_top_shift(tmp_path, theta, model="drucker_prager"):
     return np.hypot(dx[top, 0], dx[top, 1]).max() / cfg.sph.d
 
 
+@pytest.mark.full
 def test_a_periodic_layer_on_a_gentle_slope_stays_at_rest(tmp_path):
     # An infinite Drucker-Prager layer (phi = 28 deg) that starts in equilibrium with
     # sigma_xx = sigma_yy holds while tan(theta) < 3 alpha_phi (theta < 24.4 deg, D8); at
@@ -111,6 +114,7 @@ def test_a_periodic_layer_on_a_gentle_slope_stays_at_rest(tmp_path):
     assert _layer_top_shift(tmp_path, 20.0) < 0.5
 
 
+@pytest.mark.full
 def test_a_mu_i_layer_five_degrees_below_its_static_angle_stays_at_rest(tmp_path):
     # mu(I) caps sqrt(J2) at mu(I) P, which in simple shear with sigma_xx = sigma_yy is
     # tau / P: its static angle is atan(mu_s) = 20.8 deg for mu_s = 0.38.  At 15.8 deg the

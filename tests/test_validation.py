@@ -72,6 +72,7 @@ def test_deposit_extent_lives_in_the_package():
     assert runs.deposit_extent is deposit_extent
 
 
+@pytest.mark.full
 def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp_path):
     # The default scene (a = 0.5) with the schema's model, mu(I), at d = L0/40, to t_b = 6.
     # a < 1: the top of the column is left intact, H/H0 = 1 (Lube et al. 2005); the runout
