@@ -11,8 +11,9 @@ absent (or the name ends in ``.gif``).
 
 The particles are drawn in the lab frame: a scene on a slope (``scene.slope_deg``) is turned
 back so that gravity points down the page.  Colour scales run between the 1st and 99th
-percentiles of the granular values (a few outliers no longer set them), and the pressure's
-colour bar marks the lithostatic pressure at the column's base, rho0 g H0.
+percentiles of the granular values (the 95th for the pressure, whose outliers are many), so
+that a few outliers no longer set them, and the pressure's colour bar marks the lithostatic
+pressure at the column's base, rho0 g H0.
 """
 from __future__ import annotations
 
@@ -105,23 +106,25 @@ def plot_snapshot(f, name: str, stem: str, outdir: str) -> list[str]:
     files = []
     for label, values, cmap, unit in (("speed", np.hypot(v[:, 0], v[:, 1]), "viridis", "m/s"),
                                       ("pressure", p, "magma", "Pa")):
-        vmin, vmax = colour_range(values[gran])
         if label == "speed":
+            vmin, vmax = colour_range(values[gran])
             vmin = 0.0 if vmax > 0 else vmin
         else:
+            # the pressure's outliers (kPa at a few grains of the tail) are many: the 95th
+            vmin, vmax = colour_range(values[gran], 1.0, 95.0)
             vmin, vmax = min(vmin, 0.0), max(vmax, 1.1 * p_lith)
         fig, ax = plt.subplots(figsize=(10, 4), layout="constrained")
         ax.scatter(x[~gran, 0], x[~gran, 1], s=1, c="0.6", marker="s")
         sc = ax.scatter(x[gran, 0], x[gran, 1], s=2, c=values[gran], cmap=cmap,
                         vmin=vmin, vmax=vmax)
-        bar = fig.colorbar(sc, ax=ax, label=f"{label} ({unit}), 1st-99th percentile",
+        span = "1-99 %" if label == "speed" else "1-95 %"
+        mark = f" (cyan on the bar: ρ0 g H0 = {p_lith:.0f} Pa)" if label == "pressure" else ""
+        bar = fig.colorbar(sc, ax=ax, label=f"{label} ({unit}), {span} of the grains",
                            extend="both")
         if label == "pressure":
             bar.ax.axhline(p_lith, color="cyan", lw=2)
-            bar.ax.text(1.6, p_lith, " ρ0 g H0", va="center", color="k", fontsize=8,
-                        transform=bar.ax.get_yaxis_transform())
         ax.set(xlim=xlim, ylim=ylim, xlabel="x (m, lab frame)" if slope else "x (m)",
-               ylabel="y (m)", title=f"{stem}: t_b = {tb:.3f}, {label}")
+               ylabel="y (m)", title=f"{stem}: t_b = {tb:.3f}, {label}{mark}")
         ax.set_aspect("equal")
         out = os.path.join(outdir, f"{stem}-{name}-{label}.png")
         fig.savefig(out, dpi=110)

@@ -58,16 +58,19 @@ def main(argv=None) -> int:
     g, b = blocks["granular"], blocks["boundary"]
     syy = g["stress"].reshape(-1, 3, 3)[:, 1, 1]
     lo, hi = np.percentile(syy, [1, 99])
-    fig, ax = plt.subplots(figsize=(10, 3.8), layout="constrained")
+    fig, ax = plt.subplots(figsize=(9, 3.6), layout="constrained")
     ax.scatter(b["points"][:, 0], b["points"][:, 1], s=2, c="0.6", marker="s")
     sc = ax.scatter(g["points"][:, 0], g["points"][:, 1], s=4, c=syy, cmap="viridis",
                     vmin=lo, vmax=min(hi, 0.0))
-    every = max(1, len(syy) // 400)
+    every = max(1, len(syy) // 150)
     v = g["velocity"][::every]
     ax.quiver(g["points"][::every, 0], g["points"][::every, 1], v[:, 0], v[:, 1],
-              color="w", scale=8, width=0.0015)
-    fig.colorbar(sc, ax=ax, label="σ_yy (Pa), from the stress tensor")
+              color="k", scale=6, width=0.002)
+    fig.colorbar(sc, ax=ax, label="σ_yy (Pa), from the stress tensor", shrink=0.8)
+    lo_x, hi_x = g["points"][:, 0].min(), g["points"][:, 0].max()
+    top = g["points"][:, 1].max()
     ax.set(xlabel="x (m)", ylabel="y (m)", aspect="equal",
+           xlim=(lo_x - 0.01, hi_x + 0.03), ylim=(-0.006, top + 0.008),
            title=f"read by vtkXdmfReader: t_b = {tb:.2f}, σ_yy and velocity")
     fig.savefig(args.out, dpi=110)
     print(args.out)
