@@ -105,11 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     if bad:
         # before argparse, which would take the value for the scene file or refuse it
         if lead:
-            plain = bad.isprintable() and " " not in bad
-            print(f"psph: error: --set {bad if plain else repr(bad)}: expected --set "
-                  f"section.key=value with an '='"
-                  + (f" (write --set {bad}=VALUE, not --set {bad} VALUE)" if plain else ""),
-                  file=sys.stderr)
+            from .config import missing_equals
+            print(f"psph: error: {missing_equals(bad)}", file=sys.stderr)
         return 2
     args = build_parser().parse_args(argv)
     import tomllib

@@ -315,12 +315,18 @@ def did_you_mean(word: str, known, section: str | None = None) -> str:
     return ""
 
 
+def missing_equals(text: str) -> str:
+    """The one-line complaint about an override ``text`` without an ``=`` (``--set sph.d
+    3e-3``)."""
+    key = text.strip()
+    hint = (f" (write --set {key}=VALUE, not --set {key} VALUE)"
+            if key.isprintable() and " " not in key else "")
+    return f"--set {text!r}: expected section.key=value with an '='{hint}"
+
+
 def _parse_override(text: str):
     if "=" not in text:
-        key = text.strip()
-        hint = (f" (write --set {key}=VALUE, not --set {key} VALUE)"
-                if key.isprintable() and " " not in key else "")
-        raise ConfigError(f"--set {text!r}: expected section.key=value with an '='{hint}")
+        raise ConfigError(missing_equals(text))
     if "." not in text.split("=", 1)[0]:
         raise ConfigError(f"--set {text!r}: expected section.key=value")
     name, raw = text.split("=", 1)

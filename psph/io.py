@@ -196,7 +196,8 @@ class Output:
         try:
             names = complete_snapshots(self.f)
             if names:
-                return f"snapshot {names[-1]} (t_b = {self.f['snapshots'][names[-1]].attrs['tb']:.4g})"
+                tb = self.f["snapshots"][names[-1]].attrs["tb"]
+                return f"snapshot {names[-1]} (t_b = {tb:.4g})"
         except (KeyError, ValueError, OSError):
             pass
         return "no snapshot"

@@ -142,7 +142,7 @@ def test_set_without_equals_is_named():
     r = psph("--set", "sph.d", "3e-3")
     lines = r.stderr.strip().splitlines()
     assert r.returncode == 2 and len(lines) == 1
-    assert "--set sph.d: expected --set section.key=value with an '='" in lines[0]
+    assert "--set 'sph.d': expected section.key=value with an '='" in lines[0]
     assert "write --set sph.d=VALUE" in lines[0]
 
 

@@ -35,6 +35,14 @@ def component_extent(x, d, origin=None):
     return x[g, 0].min() - d / 2, x[g, 0].max() + d / 2, x[g, 1].max() + d / 2, int(g.sum())
 
 
+def the_one_body(bodies, x, d, rule, origin=None):
+    """The scene's one body, its rule, and its extents equal to the particles' own."""
+    (b,) = bodies
+    assert b["rule"] == rule
+    assert (b["back"], b["front"], b["top"], b["grains"]) == component_extent(x, d, origin)
+    return b
+
+
 def run_scene(tmp_path, scene, *sets):
     out = tmp_path / "run.h5"
     r = psph(os.path.join(ROOT, "run", scene), *COARSE, *sets, "--output", str(out))
@@ -53,11 +61,9 @@ def run_scene(tmp_path, scene, *sets):
 def test_a_free_column_is_measured_both_ways_from_its_centre(tmp_path):
     stdout, bodies, x, _, root = run_scene(tmp_path, "free_column.toml", "--set",
                                            "time.tb_end=2.0")
-    (b,) = bodies
     d, L0 = 4e-3, 0.1
-    assert b["rule"] == "centre" and np.allclose(b["origin"], (L0 / 2, 0.0))
-    back, front, top, n = component_extent(x, d, origin=(L0 / 2, 0.0))
-    assert (b["back"], b["front"], b["top"], b["grains"]) == (back, front, top, n)
+    b = the_one_body(bodies, x, d, "centre", (L0 / 2, 0.0))
+    assert np.allclose(b["origin"], (L0 / 2, 0.0))
     # it spreads both ways from where it stood, about evenly: each front is set by its last
     # few grains, one draw of a spread up to 0.11 L0 wide (docs/scenes.md)
     assert b["back"] < -0.01 and b["front"] > L0 + 0.01
@@ -75,13 +81,10 @@ def test_a_free_column_is_measured_both_ways_from_its_centre(tmp_path):
 def test_a_body_on_the_chute_is_measured_by_its_main_mass(tmp_path):
     stdout, bodies, x, _, _ = run_scene(tmp_path, "chute_obstacle.toml", "--set",
                                         "time.tb_end=3.0")
-    (b,) = bodies
-    d = 4e-3
-    assert b["name"] == "release" and b["rule"] == "main mass"
-    back, front, top, n = component_extent(x, d)
-    assert (b["back"], b["front"], b["top"], b["grains"]) == (back, front, top, n)
+    b = the_one_body(bodies, x, 4e-3, "main mass")
+    assert b["name"] == "release"
     # released at t_b 0.5 from behind the gate at x = -0.26 m: it has slid past it
-    assert b["front"] > -0.26 + 0.01 and b["back"] >= -0.38 - d
+    assert b["front"] > -0.26 + 0.01 and b["back"] >= -0.38 - 4e-3
     assert b["grains"] >= 0.95 * b["total"]
     assert "of body 'release', its largest connected group" in stdout
     assert "-1." not in stdout.split("deposit")[-1].split("\n")[0]
@@ -91,11 +94,9 @@ def test_a_body_on_the_chute_is_measured_by_its_main_mass(tmp_path):
 def test_a_column_against_a_wall_is_measured_from_its_foot(tmp_path):
     stdout, bodies, x, _, _ = run_scene(tmp_path, "barrier_impact.toml", "--set",
                                         "time.tb_end=2.0")
-    (b,) = bodies
     d = 4e-3
-    assert b["rule"] == "foot" and np.allclose(b["origin"], (0.0, 0.0))
-    back, front, top, n = component_extent(x, d, origin=(0.0, 0.0))
-    assert (b["back"], b["front"], b["top"], b["grains"]) == (back, front, top, n)
+    b = the_one_body(bodies, x, d, "foot", (0.0, 0.0))
+    assert np.allclose(b["origin"], (0.0, 0.0))
     # held by the wall at x = 0 and the barrier's face at x = 0.2 m
     assert b["back"] >= -d and b["front"] <= 0.2 + d
     m = re.search(r"from the wall's foot: runout ([\d.]+) mm", stdout)
