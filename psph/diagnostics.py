@@ -377,12 +377,16 @@ def deposit_extent(x, d, reach=1.5):
     return float(x[seen, 0].max() + 0.5 * d), float(x[seen, 1].max() + 0.5 * d)
 
 
-def deposit_rule(walls, column: bool, L0: float) -> tuple[str, tuple | None]:
+def deposit_rule(walls, column: bool, L0: float,
+                 periodic: bool = False) -> tuple[str, tuple | None]:
     """How the classic column's deposit is found: ``("foot", origin)`` against a wall (the
     chain starts at the wall's foot: (0, 0) with a left wall, (L0, 0) with a right wall
     alone), ``("centre", (L0/2, 0))`` for a free column (no side wall: both fronts are
     measured from the middle of its base); bodies (``column`` false) take their largest
-    connected group, ``("main mass", None)``."""
+    connected group, ``("main mass", None)``; a layer periodic in x has no fronts:
+    ``("layer", None)``, every grain, its top."""
+    if periodic:
+        return "layer", None
     if not column:
         return "main mass", None
     if "left" in walls:
@@ -393,7 +397,7 @@ def deposit_rule(walls, column: bool, L0: float) -> tuple[str, tuple | None]:
 
 
 def deposit_report(bodies, column: bool, walls, L0: float, ids, x, d: float,
-                   reach: float = 1.5) -> list:
+                   reach: float = 1.5, periodic: bool = False) -> list:
     """The deposit of each granular body, measured from the body's own geometry.
 
     Parameters
@@ -412,11 +416,14 @@ def deposit_report(bodies, column: bool, walls, L0: float, ids, x, d: float,
         Particle diameter, m.
     reach : float
         Contact distance in units of d (:func:`connected_deposit`).
+    periodic : bool
+        A layer periodic in x (``scene.periodic_x``): no fronts, every grain counts.
 
     Returns
     -------
     list of dict
-        One per body: ``name``, ``rule`` ("foot", "centre" or "main mass"), ``origin``,
+        One per body: ``name``, ``rule`` ("foot", "centre", "main mass" or "layer"),
+        ``origin``,
         ``back`` and ``front`` (min x - d/2 and max x + d/2 over its connected deposit, m),
         ``top`` (max y + d/2), ``grains`` in the deposit and ``total`` grains of the body;
         NaN extents where no grain of the body is left.
@@ -425,9 +432,13 @@ def deposit_report(bodies, column: bool, walls, L0: float, ids, x, d: float,
     for k, (name, lo, hi) in enumerate(bodies):
         mine = (ids >= lo) & (ids < hi)
         xb = x[mine]
-        rule, origin = deposit_rule(walls, column and k == 0, L0)
-        seen = connected_deposit(xb, d, reach, origin=origin, largest=origin is None) \
-            if len(xb) else np.zeros(0, bool)
+        rule, origin = deposit_rule(walls, column and k == 0, L0, periodic)
+        if rule == "layer":
+            seen = np.isfinite(xb).all(axis=1)
+        elif len(xb):
+            seen = connected_deposit(xb, d, reach, origin=origin, largest=origin is None)
+        else:
+            seen = np.zeros(0, bool)
         rec = {"name": name, "rule": rule, "origin": origin, "grains": int(seen.sum()),
                "total": int(len(xb)), "back": float("nan"), "front": float("nan"),
                "top": float("nan")}

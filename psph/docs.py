@@ -54,8 +54,9 @@ measured from the body's own geometry (`psph.diagnostics.deposit_report`). Its g
 by neighbours closer than 1.5 d form its deposit: for a column against a wall, the chain
 starts at the wall's foot (rule `foot`); for a free column (no side wall), at the middle of
 its base, and its fronts are measured both ways from there (rule `centre`); a `[[body]]`
-takes its largest connected group (rule `main mass`). Attributes: `name`, `rule`, `origin`
-(x, y, m; not for `main mass`), `back` and `front` (min x − d/2 and max x + d/2, m), `top`
+takes its largest connected group (rule `main mass`); a layer periodic in x has no fronts and
+every grain counts (rule `layer`). Attributes: `name`, `rule`, `origin` (x, y, m; not for
+`main mass` and `layer`), `back` and `front` (min x − d/2 and max x + d/2, m), `top`
 (max y + d/2, m), `grains` (in the deposit) and `total` (of the body). Grains thrown off,
 alone or in small groups, are not in it.
 

@@ -352,7 +352,8 @@ def measure_deposits(cfg: Config, sim, dist: Distributor) -> list:
     gran = got["kind"] == 0
     return dist.bcast(deposit_report(scene_mod.body_id_ranges(cfg), cfg.scene.column,
                                      cfg.scene.walls, cfg.scene.length, got["id"][gran],
-                                     got["x"][gran], cfg.sph.d))
+                                     got["x"][gran], cfg.sph.d,
+                                     periodic=cfg.scene.periodic_x))
 
 
 def deposit_lines(cfg: Config, deposits: list, label: str) -> list[str]:
@@ -371,6 +372,9 @@ def deposit_lines(cfg: Config, deposits: list, label: str) -> list[str]:
                 f"  {label} of the column, from the wall's foot: runout {run_out * mm:.2f} mm "
                 f"((L - L0)/L0 = {(run_out - L0) / L0:.3f}), height {b['top'] * mm:.2f} mm "
                 f"(H/H0 = {b['top'] / H0:.3f}), {share}")
+        elif b["rule"] == "layer":
+            lines.append(f"  {label} of the layer (periodic in x): top {b['top'] * mm:.2f} mm "
+                         f"(H/H0 = {b['top'] / H0:.3f}), {share}")
         elif b["rule"] == "centre":
             c = b["origin"][0]
             left, right = c - b["back"], b["front"] - c

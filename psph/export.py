@@ -22,6 +22,7 @@ import tomllib
 import h5py
 import numpy as np
 
+from .diagnostics import FIELDS as DIAG_FIELDS
 from .io import complete_snapshots, read_diagnostics
 
 
@@ -52,7 +53,9 @@ def export_csv(run: str, outdir: str) -> list[str]:
     written = []
     with h5py.File(run, "r") as f:
         diag = read_diagnostics(f)
-        scalars = [k for k, v in diag.items() if v.ndim == 1]
+        # the registry's order (step, time, tb, Ek, Ep, ...), then any others the file holds
+        scalars = [k for k in DIAG_FIELDS if k in diag and diag[k].ndim == 1]
+        scalars += [k for k, v in diag.items() if v.ndim == 1 and k not in scalars]
         written.append(_write(os.path.join(outdir, "diagnostics.csv"), scalars,
                               zip(*(diag[k].tolist() for k in scalars))))
         forces = [k for k in diag if k.startswith("force/")]
@@ -75,8 +78,10 @@ def export_csv(run: str, outdir: str) -> list[str]:
             sc = cfg["scene"]
             g = f["snapshots"][names[-1]]
             x = g["x"][:][g["kind"][:] == 0]
-            _, origin = deposit_rule(sc["walls"], sc.get("column", True), float(sc["length"]))
-            keep = connected_deposit(x, d, origin=origin, largest=origin is None)
+            rule, origin = deposit_rule(sc["walls"], sc.get("column", True),
+                                        float(sc["length"]), sc.get("periodic_x", False))
+            keep = (np.ones(len(x), bool) if rule == "layer" else
+                    connected_deposit(x, d, origin=origin, largest=origin is None))
             xs, top = surface_profile(x[keep], d)
             written.append(_write(os.path.join(outdir, "profile.csv"), ["x_m", "height_m"],
                                   zip(xs.tolist(), top.tolist())))

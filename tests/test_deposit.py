@@ -108,6 +108,7 @@ def test_the_rules_follow_the_scene():
     assert deposit_rule(["right", "floor"], True, 0.1) == ("foot", (0.1, 0.0))
     assert deposit_rule(["floor"], True, 0.1) == ("centre", (0.05, 0.0))
     assert deposit_rule([], False, 0.1) == ("main mass", None)
+    assert deposit_rule(["floor"], True, 0.1, periodic=True) == ("layer", None)
 
 
 def test_each_body_is_measured_alone_and_grains_thrown_off_are_left_out():
