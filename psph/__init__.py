@@ -9,7 +9,7 @@ import hashlib
 import os
 import pathlib
 
-__version__ = "0.1.0"
+from .version import __version__
 
 
 def _numba_cache_dir() -> str:

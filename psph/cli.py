@@ -48,7 +48,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--overwrite", action="store_true", help="replace an existing output file")
     ap.add_argument("--quiet", action="store_true",
                     help="no progress lines (the summary at the end is still printed)")
-    from . import __version__
+    from .version import __version__
     ap.add_argument("--version", action="version", version=f"psph {__version__}")
     ap.add_argument("--restart", metavar="RUN.h5",
                     help="continue the run stored in RUN.h5 (in that file, unless --output "

@@ -23,7 +23,8 @@ import os
 import h5py
 import numpy as np
 
-from . import __version__, derived
+from . import derived
+from .version import __version__
 from .diagnostics import FIELDS as DIAG_FIELDS
 from .fields import FIELDS
 from .keys import ConfigError

@@ -2,7 +2,7 @@
 
 Geometry (docs/model.md, "Scene"): the column occupies [0, L0] x [0, H0]; the floor's top
 is y = 0 and runs from x = 0 to the floor length (without a left wall, as far to the left of
-the column as to its right: :func:`floor_columns`); a left wall's face is x = 0, a right wall's
+the column as to its right: :func:`psph.domain.floor_columns`); a left wall's face is x = 0, a right wall's
 (a gate that stays) x = L0.  Boundary particles sit on the same lattice spacing d outside the
 walls, ``wall_layers`` deep.  The particle mass is calibrated so that summation density on
 the interior of the initial lattice equals rho0 exactly (departure D2 in docs/model.md).
@@ -16,7 +16,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import geometry
+from .domain import floor_columns, side_wall_rows
 from .kernels import kernel_constants, w_f
+from .physics import model_class
 
 if TYPE_CHECKING:
     from .config import Config
@@ -82,11 +84,6 @@ def lattice_kernel_sum(h: float, d: float, cf: float, lattice: str) -> float:
     return float(sum(w_f(float(ri), h, cf) for ri in r))
 
 
-def side_wall_rows(height: float, d: float) -> int:
-    """Rows of boundary particles in a side wall: the walls stand 1.2 H0 high."""
-    return round(1.2 * height / d) + 1
-
-
 def initial_k0(cfg: Config) -> float:
     """k0 of the initial stress: ``material.k0`` for a stress model that holds a static
     shear stress, else 1 (an isotropic start; a stationary deviator holds no static shear)."""
@@ -95,7 +92,6 @@ def initial_k0(cfg: Config) -> float:
 
 def holds_shear(cfg: Config) -> bool:
     """Whether the chosen stress model can hold a static shear stress."""
-    from .physics import model_class
     return model_class(cfg).holds_shear
 
 
@@ -145,24 +141,6 @@ def initial_deviator(cfg: Config, pos: np.ndarray, q: np.ndarray | None = None) 
         # d sigma_xy/dy + rho0 g_x = 0 with sigma_xy = 0 at the top: q g_x / (g cos theta)
         out[:, 2] = q * cfg.gravity[0] / -cfg.gravity[1]
     return out
-
-
-def floor_columns(cfg: Config) -> tuple[int, int]:
-    """The floor's boundary particles sit at x = (i + 1/2) d for i0 <= i < i1.
-
-    The floor runs from x = 0 to the floor length (under a left wall it starts under the
-    wall, -wall_layers d; it runs on under a right wall).  Without a left wall it reaches as
-    far to the left of the column as to its right, so that a free column spreads both ways
-    on a floor symmetric about the column's middle.
-    """
-    sc, d, nl = cfg.scene, cfg.sph.d, cfg.scene.wall_layers
-    walls = set(sc.walls)
-    fl = cfg.floor_length
-    if "right" in walls:
-        fl = max(fl, sc.length)
-    nfx = round(fl / d)
-    i0 = -nl if "left" in walls else -(nfx - max(1, round(sc.length / d)))
-    return i0, nfx + (nl if "right" in walls else 0)
 
 
 def column_points(cfg: Config) -> np.ndarray:

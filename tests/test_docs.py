@@ -74,11 +74,18 @@ def test_the_numba_cache_follows_every_source_file(tmp_path, monkeypatch):
                     ignore=shutil.ignore_patterns("__pycache__"))
     spec_file = copy / "__init__.py"
 
+    loads = []
+
     def cache_dir():
         import importlib.util
-        spec = importlib.util.spec_from_file_location("psph_copy", spec_file)
+        import sys
+        name = f"psph_copy{len(loads)}"        # a fresh package each time
+        loads.append(name)
+        spec = importlib.util.spec_from_file_location(name, spec_file,
+                                                      submodule_search_locations=[str(copy)])
         mod = importlib.util.module_from_spec(spec)
         monkeypatch.setenv("NUMBA_CACHE_DIR", "unused")   # the import must not change it
+        monkeypatch.setitem(sys.modules, name, mod)
         spec.loader.exec_module(mod)
         return mod._numba_cache_dir()
 

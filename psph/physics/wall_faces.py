@@ -9,7 +9,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..keys import Key
-from ..scene import floor_columns, side_wall_rows
+from ..domain import floor_columns, side_wall_rows
 from .component import Component
 
 KEYS = {
@@ -34,9 +34,9 @@ def faces_of(cfg) -> Faces:
     """Wall faces of the scene.
 
     The floor's face y = 0 spans the boundary particles under it, from the first
-    (:func:`psph.scene.floor_columns`: x = -layers d under a left wall) to the floor's end; a missing side wall is at -inf / +inf, a missing floor is an empty range.  The
+    (:func:`psph.domain.floor_columns`: x = -layers d under a left wall) to the floor's end; a missing side wall is at -inf / +inf, a missing floor is an empty range.  The
     side
-    walls' height is :func:`psph.scene.side_wall_rows`.
+    walls' height is :func:`psph.domain.side_wall_rows`.
     """
     sc, d = cfg.scene, cfg.sph.d
     if sc.periodic_x:
