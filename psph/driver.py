@@ -166,92 +166,155 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
         and ``stopped_by``: 0, or the signal number of an early stop (SIGTERM, SIGINT, or
         SIGTERM for the wall-time limit), after which the last snapshot is the state reached.
     """
-    say = (lambda *a: print(*a, flush=True)) if dist.rank == 0 and not quiet else (lambda *a: None)
-    t_start = time.perf_counter()
-    compile_kernels(cfg, dist)
-    if restart is None:
-        sim = Simulation(cfg, dist, *initial_share(cfg, dist))
-        diag = Diagnostics(sim)
-    else:
-        a = restart["attrs"]
-        sim = Simulation(cfg, dist, *restart_share(restart, dist), t=a["time"], step=a["step"],
-                         outflow0=int(a.get("outflow", 0)) if dist.rank == 0 else 0)
-        sim.dt = float(a["dt"])
-        diag = Diagnostics(sim, my0=restart["my0"])
-    n_total = dist.allsum_int(sim.parts.n_owned)
-    n_gran = dist.allsum_int(int(np.count_nonzero(sim.parts.owned("kind") == 0)))
-    say(f"psph: {n_gran} granular + {n_total - n_gran} boundary particles on {dist.size} "
-        f"rank(s); d = {cfg.sph.d:g} m, h = {cfg.h:g} m, Cs = {cfg.sph.cs:g} m/s, "
-        f"dt = {sim.dt:.3g} s, t_b end = {cfg.time.tb_end:g}")
+    r = Run(cfg, dist, quiet, observers)
+    r.start(restart)
     try:
-        out = (Output(output_path, dist, cfg.to_toml(), diag.my0, append=append,
-                      diagnostics=diag_layout(cfg)) if output_path else None)
+        r.open_output(output_path, append)
     except OSError as exc:
         if dist.rank == 0:
             print(f"psph: error: {output_path}: cannot open the output file ({exc})",
                   file=sys.stderr, flush=True)
         return {"write_error": str(exc), "guard": None, "stopped_by": 0, "steps": 0}
-    if append:
-        out.f.attrs["config"] = cfg.to_toml()
-        for name in out.truncate_after(sim.step_count):
-            say(f"psph: snapshot {name} of {output_path} was left unreadable by a kill; "
-                "it stays in the file and every reader skips it")
-    snap_every = cfg.output.snapshot_every_tb
-    tb_end, max_steps = cfg.time.tb_end, cfg.time.max_steps
-    steps0 = sim.step_count
-    t_loop = time.perf_counter()
-    last_print = t_loop
-    eps = 1e-12
     try:
+        r.loop(append, walltime_s)
+        r.finish()
+    except WriteFailed as exc:
+        if r.stopper:
+            r.stopper.restore()
+        return write_failed(exc, r.out, dist, r.sim)
+    summary = r.summary()
+    if dist.rank == 0 and summary["at_floor_end"] and not r.tripped:
+        print(f"psph: warning: the deposit reaches the floor's end (x = "
+              f"{r.sim.physics.faces.true_faces.floor_hi:.4g} m), so its runout is capped "
+              f"there: lengthen scene.floor_length", file=sys.stderr, flush=True)
+    if dist.rank == 0 and report and not r.tripped:
+        print_summary(cfg, summary, output_path)
+    return summary
+
+
+class Run:
+    """One run's state between :func:`run`'s stages: the set-up (:meth:`start`,
+    :meth:`open_output`), the steps (:meth:`loop`), the end (:meth:`finish`) and the
+    summary (:meth:`summary`)."""
+
+    #: a time in t_b counts as reached within this
+    EPS = 1e-12
+
+    def __init__(self, cfg: Config, dist: Distributor, quiet: bool, observers=()):
+        self.cfg, self.dist, self.observers = cfg, dist, tuple(observers)
+        self.say = ((lambda *a: print(*a, flush=True)) if dist.rank == 0 and not quiet
+                    else (lambda *a: None))
+        self.t_start = time.perf_counter()
+        self.out = None
+        self.stopper = None
+        self.tripped = None
+        self.stopped_by = 0
+
+    def start(self, restart: dict | None) -> None:
+        """Compile the kernels, build the scene (or the restart's state) and its
+        diagnostics, and say what runs."""
+        cfg, dist = self.cfg, self.dist
+        compile_kernels(cfg, dist)
+        if restart is None:
+            sim = Simulation(cfg, dist, *initial_share(cfg, dist))
+            diag = Diagnostics(sim)
+        else:
+            a = restart["attrs"]
+            sim = Simulation(cfg, dist, *restart_share(restart, dist), t=a["time"],
+                             step=a["step"],
+                             outflow0=int(a.get("outflow", 0)) if dist.rank == 0 else 0)
+            sim.dt = float(a["dt"])
+            diag = Diagnostics(sim, my0=restart["my0"])
+        self.sim, self.diag = sim, diag
+        self.n_total = dist.allsum_int(sim.parts.n_owned)
+        self.n_gran = dist.allsum_int(int(np.count_nonzero(sim.parts.owned("kind") == 0)))
+        self.say(f"psph: {self.n_gran} granular + {self.n_total - self.n_gran} boundary "
+                 f"particles on {dist.size} rank(s); d = {cfg.sph.d:g} m, h = {cfg.h:g} m, "
+                 f"Cs = {cfg.sph.cs:g} m/s, dt = {sim.dt:.3g} s, t_b end = "
+                 f"{cfg.time.tb_end:g}")
+
+    def open_output(self, path: str | None, append: bool) -> None:
+        """Create the run's file (or open it to continue in, cut back to the restart's
+        step); none where ``path`` is None.  Raises OSError where it cannot be opened."""
+        cfg = self.cfg
+        if not path:
+            return
+        self.out = Output(path, self.dist, cfg.to_toml(), self.diag.my0, append=append,
+                          diagnostics=diag_layout(cfg))
+        if append:
+            self.out.f.attrs["config"] = cfg.to_toml()
+            for name in self.out.truncate_after(self.sim.step_count):
+                self.say(f"psph: snapshot {name} of {path} was left unreadable by a kill; "
+                         "it stays in the file and every reader skips it")
+
+    def loop(self, append: bool, walltime_s: float | None) -> None:
+        """Step to ``time.tb_end`` (or ``time.max_steps``, a stop request or a guard),
+        with the diagnostics every ``time.diag_every`` steps and the snapshots."""
+        cfg, dist, sim, diag, out = self.cfg, self.dist, self.sim, self.diag, self.out
+        snap_every, tb_end, max_steps = (cfg.output.snapshot_every_tb, cfg.time.tb_end,
+                                         cfg.time.max_steps)
+        self.steps0 = sim.step_count
+        self.t_loop = last_print = time.perf_counter()
         if not append:
             diag.record()
             if out:
                 out.save(sim, {"step": []})
                 sim.timers.lap("output")
         next_snap = (math.floor(sim.tb / snap_every + 1e-9) + 1) * snap_every
-        stopper = StopRequest(sim, walltime_s, t_start)
+        self.stopper = StopRequest(sim, walltime_s, self.t_start)
         dt_rest = sim.cfl_dt(0.0)
         gran = sim.parts.owned("kind") == 0
         e0 = guards.initial_energy(cfg, float(dist.sum_array(
             np.array([sim.parts.owned("m")[gran].sum()]))[0]), diag.my0)
-        tripped = None
-        while sim.tb < tb_end - eps and not (max_steps and sim.step_count - steps0 >= max_steps):
-            stopper.poll()
+        while sim.tb < tb_end - self.EPS and not (
+                max_steps and sim.step_count - self.steps0 >= max_steps):
+            self.stopper.poll()
             sim.step()
             if sim.stop:
                 break
-            for every, fn in observers:
+            for every, fn in self.observers:
                 if sim.step_count % every == 0:
                     fn(sim)
-            done_snap = sim.tb >= next_snap - eps
+            done_snap = sim.tb >= next_snap - self.EPS
             if (sim.step_count % cfg.time.diag_every == 0) or done_snap:
                 sim.timers.reset_clock()
-                # the ghosts' refresh the step left to the next one, before anything reads them
-                # (charged to the halo phase; diag.record's own sync is then a no-op)
+                # the ghosts' refresh the step left to the next one, before anything reads
+                # them (charged to the halo phase; diag.record's own sync is then a no-op)
                 sim.sync()
                 sim.timers.lap("halo")
-                tripped = guards.check(diag.record(), cfg, dt_rest, n_gran, e0)
+                self.tripped = guards.check(diag.record(), cfg, dt_rest, self.n_gran, e0)
                 sim.timers.lap("diagnostics")
-                if tripped:
+                if self.tripped:
                     break
             if done_snap and out:
                 out.save(sim, diag.unflushed())
                 sim.timers.lap("output")
-            while sim.tb >= next_snap - eps:
+            while sim.tb >= next_snap - self.EPS:
                 next_snap += snap_every
             now = time.perf_counter()
             if now - last_print >= cfg.time.progress_s:
                 last_print = now
-                el = now - t_loop
-                nsteps = sim.step_count - steps0
-                rate = nsteps * n_total / el if el > 0 else 0.0
-                frac = sim.tb / tb_end
-                eta = el * (1 - frac) / frac if frac > 0 else float("inf")
-                say(f"  t_b {sim.tb:6.3f}/{tb_end:g}  step {sim.step_count:8d}  dt {sim.dt:.3g} s  "
-                    f"{rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
+                self.progress(now)
         sim.sync()
-        stopper.restore()
-        stopped_by = int(sim.stop)
+        self.stopper.restore()
+        self.stopped_by = int(sim.stop)
+
+    def progress(self, now: float) -> None:
+        """One progress line: t_b, step, dt, throughput, ETA."""
+        sim, tb_end = self.sim, self.cfg.time.tb_end
+        el = now - self.t_loop
+        rate = (sim.step_count - self.steps0) * self.n_total / el if el > 0 else 0.0
+        frac = sim.tb / tb_end
+        eta = el * (1 - frac) / frac if frac > 0 else float("inf")
+        self.say(f"  t_b {sim.tb:6.3f}/{tb_end:g}  step {sim.step_count:8d}  "
+                 f"dt {sim.dt:.3g} s  {rate:.3g} particle-steps/s  ETA {fmt_seconds(eta)}")
+
+    def finish(self) -> None:
+        """Say why the run stopped early, if it did; measure the end (the last record, the
+        deposits, E_k against its peak) and write the last snapshot and the closing
+        attributes."""
+        cfg, dist, sim, diag, out, tripped = (self.cfg, self.dist, self.sim, self.diag,
+                                              self.out, self.tripped)
         # a guard's last snapshot is written only where the state is still finite
         guard_snapshot = bool(tripped) and tripped[0] != "non-finite state"
         if tripped:
@@ -262,57 +325,54 @@ def run(cfg: Config, dist: Distributor, output_path: str | None, quiet: bool = F
                       f"particle id {pid} at ({gx:.4g}, {gy:.4g}) m"
                       + ("; last snapshot written, marked 'guard'" if guard_snapshot and out
                          else ""), file=sys.stderr, flush=True)
-        if stopped_by and dist.rank == 0:
-            why = ("the wall-time limit" if stopper.by_walltime
-                   else signal.Signals(stopped_by).name)
+        if self.stopped_by and dist.rank == 0:
+            why = ("the wall-time limit" if self.stopper.by_walltime
+                   else signal.Signals(self.stopped_by).name)
             print(f"psph: stopped by {why} at step {sim.step_count} (t_b = {sim.tb:.4g}): the "
                   f"last snapshot is restartable (--restart)", file=sys.stderr, flush=True)
         if not diag.records["step"] or diag.records["step"][-1] != sim.step_count:
             diag.record()
-        wall_hits = dist.allsum_int(sim.wall_hits)
-        deposits = measure_deposits(cfg, sim, dist)
+        self.wall_hits = dist.allsum_int(sim.wall_hits)
+        self.deposits = measure_deposits(cfg, sim, dist)
         ek = np.asarray(diag.records["Ek"], float)
         peak = float(ek.max()) if len(ek) else 0.0
-        ek_ratio = float(ek[-1] / peak) if peak > 0 else 0.0
+        self.ek_ratio = float(ek[-1] / peak) if peak > 0 else 0.0
         if out:
             last_tb = out.f["snapshots"][complete_snapshots(out.f)[-1]].attrs["tb"]
             out.save(sim, diag.unflushed(), {"guard": tripped[0]} if guard_snapshot else None,
-                     snapshot=guard_snapshot or (not tripped and last_tb < sim.tb - eps))
+                     snapshot=guard_snapshot or (not tripped and last_tb < sim.tb - self.EPS))
             # the cost of this (part of the) run, for speed-against-error studies
-            out.finish({"wall_s": dist.bcast(time.perf_counter() - t_start),
-                        "steps": sim.step_count - steps0, "wall_hits": wall_hits},
-                       deposits, ek_ratio)
-    except WriteFailed as exc:
-        return write_failed(exc, out, dist, sim)
-    wall = time.perf_counter() - t_start
-    loop = time.perf_counter() - t_loop
-    phases = dist.sum_array(np.array([sim.timers.t[k] for k in PHASES])) / dist.size
-    final = {k: v[-1] for k, v in diag.records.items()}
-    ghosts = dist.allsum_int(sim.parts.n - sim.parts.n_owned)
-    nsteps = sim.step_count - steps0
-    summary = {
-        "steps": nsteps, "wall_s": wall, "loop_s": loop, "n_particles": n_total,
-        "n_granular": n_gran, "particle_steps_per_s": nsteps * n_total / loop if loop else 0.0,
-        "final": final, "phases": dict(zip(PHASES, phases)),
-        "rebuilds": sim.n_rebuilds, "rebalances": sim.n_rebalances, "sim": sim, "diag": diag,
-        "ghost_share": ghosts / n_total, "wall_hits": wall_hits, "stopped_by": stopped_by,
-        "guard": tripped[0] if tripped else None,
-        "deposits": deposits, "ek_over_peak": ek_ratio,
-        "finished": not stopped_by and not tripped,
-        # the deposit's front within 2 d of the floor's end: its runout is capped there
-        # (not where named boundaries may carry the flow on)
-        "at_floor_end": ("right" not in cfg.scene.walls and "floor" in cfg.scene.walls
-                         and not cfg.boundaries and bool(deposits)
-                         and deposits[0]["front"]
-                         >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
-    }
-    if dist.rank == 0 and summary["at_floor_end"] and not tripped:
-        print(f"psph: warning: the deposit reaches the floor's end (x = {sim.physics.faces.true_faces.floor_hi:.4g} m), "
-              f"so its runout is capped there: lengthen scene.floor_length",
-              file=sys.stderr, flush=True)
-    if dist.rank == 0 and report and not tripped:
-        print_summary(cfg, summary, output_path)
-    return summary
+            out.finish({"wall_s": dist.bcast(time.perf_counter() - self.t_start),
+                        "steps": sim.step_count - self.steps0, "wall_hits": self.wall_hits},
+                       self.deposits, self.ek_ratio)
+
+    def summary(self) -> dict:
+        """The run's summary (:func:`run`'s return value)."""
+        cfg, dist, sim, deposits = self.cfg, self.dist, self.sim, self.deposits
+        wall = time.perf_counter() - self.t_start
+        loop = time.perf_counter() - self.t_loop
+        phases = dist.sum_array(np.array([sim.timers.t[k] for k in PHASES])) / dist.size
+        ghosts = dist.allsum_int(sim.parts.n - sim.parts.n_owned)
+        nsteps = sim.step_count - self.steps0
+        return {
+            "steps": nsteps, "wall_s": wall, "loop_s": loop, "n_particles": self.n_total,
+            "n_granular": self.n_gran,
+            "particle_steps_per_s": nsteps * self.n_total / loop if loop else 0.0,
+            "final": {k: v[-1] for k, v in self.diag.records.items()},
+            "phases": dict(zip(PHASES, phases)), "rebuilds": sim.n_rebuilds,
+            "rebalances": sim.n_rebalances, "sim": sim, "diag": self.diag,
+            "ghost_share": ghosts / self.n_total, "wall_hits": self.wall_hits,
+            "stopped_by": self.stopped_by,
+            "guard": self.tripped[0] if self.tripped else None,
+            "deposits": deposits, "ek_over_peak": self.ek_ratio,
+            "finished": not self.stopped_by and not self.tripped,
+            # the deposit's front within 2 d of the floor's end: its runout is capped there
+            # (not where named boundaries may carry the flow on)
+            "at_floor_end": ("right" not in cfg.scene.walls and "floor" in cfg.scene.walls
+                             and not cfg.boundaries and bool(deposits)
+                             and deposits[0]["front"]
+                             >= sim.physics.faces.true_faces.floor_hi - 2.0 * cfg.sph.d),
+        }
 
 
 def write_failed(exc: WriteFailed, out: Output, dist: Distributor, sim) -> dict:
