@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Idempotent set-up for psph: Debian's MPICH, parallel HDF5 and ffmpeg (movies), then a
 # virtual environment in .venv/ with mpi4py and h5py built against them, numba, pytest,
-# matplotlib and the vtk wheel (ParaView's reader, for the test that reads the XDMF file).
+# matplotlib and the vtk wheel (ParaView's reader, for the test that reads the XDMF file);
+# last, psph's numba kernels compiled into the cache (scripts/warm_cache.py).
 # Quick (well under a second) when everything is already in place.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -61,5 +62,8 @@ fi
 pip install "vtk>=9.3" || log "the vtk wheel could not be installed: tests/test_paraview.py will be skipped"
 
 pip install --no-deps --no-build-isolation -e .
+# numba's cache is keyed by each source file's path: compile into it now, for this checkout
+log "compiling the numba kernels (about a minute)"
+.venv/bin/python scripts/warm_cache.py
 echo "$want" > "$stamp"
 log "ready"
