@@ -121,15 +121,15 @@ DERIVED: dict[str, Derived] = {f.name: f for f in [
     Derived("stress", 9, "Pa", "Cauchy stress sigma = -P I + s, plane strain (sigma_zz = -P), "
             "row-major 3 x 3 (xx, xy, xz, yx, yy, yz, zx, zy, zz); compression negative",
             "Tensor", None, _stress),
-    Derived("speed", 0, "m/s", "|v|", "Scalar", None,
+    Derived("speed", 0, "m/s", "the magnitude of the velocity, sqrt(u^2 + v^2)", "Scalar", None,
             lambda st, c: np.hypot(st["v"][:, 0], st["v"][:, 1])),
     Derived("sqrt_j2", 0, "Pa", "sqrt(J2) = sqrt((s_xx^2 + s_yy^2)/2 + s_xy^2), the shear "
             "stress the yield surface reads", "Scalar", None, lambda st, c: sqrt_j2(st["s"])),
     Derived("mu", 0, "-", "stress ratio sqrt(J2)/P (0 where P <= 0)", "Scalar", None, _mu),
-    Derived("strain_rate", 0, "1/s", "|gamma_dot| = sqrt(2 e:e) of the in-plane deviatoric "
-            "strain rate e (du/dy in simple shear)", "Scalar", None,
+    Derived("strain_rate", 0, "1/s", "shear rate gamma_dot = sqrt(2 e:e) of the in-plane "
+            "deviatoric strain rate e (du/dy in simple shear)", "Scalar", None,
             lambda st, c: shear_rate(st["grad"])),
-    Derived("inertial_number", 0, "-", "I = |gamma_dot| d_g / sqrt(P / rho_s) of mu(I) "
+    Derived("inertial_number", 0, "-", "I = gamma_dot d_g / sqrt(P / rho_s) of mu(I) "
             "(inf where P <= 0)", "Scalar", ("mu_i",), _inertial),
     Derived("yield", 0, "-", "1 on the model's yield surface (sqrt(J2) within 0.1 % of "
             "mu(I) P for mu_i, of n alpha_phi P + k_c of (7) for the others), else 0",
