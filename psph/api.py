@@ -14,7 +14,7 @@ import tomllib
 import h5py
 import numpy as np
 
-from .config import Config, ConfigError, load
+from .config import Config, ConfigError, _toml_value, load
 from .io import complete_snapshots, read_diagnostics
 
 __all__ = ["run", "Result", "Snapshots", "View"]
@@ -152,7 +152,7 @@ def _layers(scene, overrides):
     """(path, data, override strings) for :func:`psph.config.load`."""
     from .cli import DEFAULT_SCENE
     if isinstance(overrides, dict):
-        sets = [f"{k}={_toml(v)}" for k, v in overrides.items()]
+        sets = [f"{k}={_toml_value(v)}" for k, v in overrides.items()]
     else:
         sets = list(overrides or ())
     if scene is None:
@@ -163,12 +163,6 @@ def _layers(scene, overrides):
         return os.fspath(scene), None, sets
     raise ConfigError(f"psph.run: scene = {scene!r}: expected a TOML file's path, a dict of "
                       f"sections or None (the built-in default scene)")
-
-
-def _toml(v) -> str:
-    """A Python value as TOML value text (for an override)."""
-    from .config import _toml_value
-    return _toml_value(v)
 
 
 def run(scene=None, set=None, output=None, *, overwrite: bool = False,

@@ -396,6 +396,17 @@ def deposit_rule(walls, column: bool, L0: float,
     return "centre", (0.5 * L0, 0.0)
 
 
+def deposit_mask(x, d: float, rule: str, origin, reach: float = 1.5) -> np.ndarray:
+    """The grains of a body's deposit by its rule (:func:`deposit_rule`): every finite one
+    for a layer, else its connected deposit (:func:`connected_deposit`) from ``origin``, or
+    its largest connected group where there is none."""
+    if rule == "layer":
+        return np.isfinite(x).all(axis=1)
+    if not len(x):
+        return np.zeros(0, bool)
+    return connected_deposit(x, d, reach, origin=origin, largest=origin is None)
+
+
 def deposit_report(bodies, column: bool, walls, L0: float, ids, x, d: float,
                    reach: float = 1.5, periodic: bool = False) -> list:
     """The deposit of each granular body, measured from the body's own geometry.
@@ -433,12 +444,7 @@ def deposit_report(bodies, column: bool, walls, L0: float, ids, x, d: float,
         mine = (ids >= lo) & (ids < hi)
         xb = x[mine]
         rule, origin = deposit_rule(walls, column and k == 0, L0, periodic)
-        if rule == "layer":
-            seen = np.isfinite(xb).all(axis=1)
-        elif len(xb):
-            seen = connected_deposit(xb, d, reach, origin=origin, largest=origin is None)
-        else:
-            seen = np.zeros(0, bool)
+        seen = deposit_mask(xb, d, rule, origin, reach)
         rec = {"name": name, "rule": rule, "origin": origin, "grains": int(seen.sum()),
                "total": int(len(xb)), "back": float("nan"), "front": float("nan"),
                "top": float("nan")}

@@ -48,7 +48,7 @@ def surface_profile(x: np.ndarray, d: float) -> tuple[np.ndarray, np.ndarray]:
 
 def export_csv(run: str, outdir: str) -> list[str]:
     """Write the CSV files of ``run`` into ``outdir``; return their paths."""
-    from .diagnostics import connected_deposit, deposit_rule
+    from .diagnostics import deposit_mask, deposit_rule
     os.makedirs(outdir, exist_ok=True)
     written = []
     with h5py.File(run, "r") as f:
@@ -80,8 +80,7 @@ def export_csv(run: str, outdir: str) -> list[str]:
             x = g["x"][:][g["kind"][:] == 0]
             rule, origin = deposit_rule(sc["walls"], sc.get("column", True),
                                         float(sc["length"]), sc.get("periodic_x", False))
-            keep = (np.ones(len(x), bool) if rule == "layer" else
-                    connected_deposit(x, d, origin=origin, largest=origin is None))
+            keep = deposit_mask(x, d, rule, origin)
             xs, top = surface_profile(x[keep], d)
             written.append(_write(os.path.join(outdir, "profile.csv"), ["x_m", "height_m"],
                                   zip(xs.tolist(), top.tolist())))

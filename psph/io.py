@@ -185,9 +185,16 @@ class Output:
             raise WriteFailed(f"{self.path} failed on rank {self.dist.rank}: {os_cause(exc)}",
                               collective=False) from None
 
+    def derived_fields(self, sim) -> tuple:
+        """The derived fields the snapshots hold and their constants (:mod:`psph.derived`),
+        worked out on the first snapshot."""
+        if self._derived is None:
+            self._derived = (derived.chosen(sim.cfg), derived.constants(sim.cfg))
+        return self._derived
+
     def row_bytes(self, sim) -> int:
         """Bytes of one particle's row of a snapshot: the state and the derived fields."""
-        chosen = derived.chosen(sim.cfg)
+        chosen = self.derived_fields(sim)[0]
         state = sum(np.dtype(FIELDS[k].dtype).itemsize * FIELDS[k].width
                     for k in snapshot_fields(sim.parts))
         return state + 8 * sum(max(derived.DERIVED[k].ncomp, 1) for k in chosen)
@@ -214,8 +221,7 @@ class Output:
         snapshot)."""
         p, dist = sim.parts, self.dist
         n = p.n_owned
-        if self._derived is None:
-            self._derived = (derived.chosen(sim.cfg), derived.constants(sim.cfg))
+        chosen, consts = self.derived_fields(sim)
         kind = p.kind[:n]
         order = np.argsort(kind, kind="stable")
         ng = int(np.count_nonzero(kind == 0))
@@ -241,7 +247,7 @@ class Output:
             g.attrs[k] = v
         rows = {key: (np.full(n, dist.rank, np.int32) if key == "rank"
                       else getattr(p, key)[:n]) for key in snapshot_fields(p)}
-        rows.update(derived.compute(self._derived[0], sim, self._derived[1]))
+        rows.update(derived.compute(chosen, sim, consts))
         for key, data in rows.items():
             f = FIELDS.get(key) or derived.DERIVED[key]
             dtype = f.dtype if key in FIELDS else "float64"

@@ -244,14 +244,19 @@ def body_id_ranges(cfg: Config) -> list[tuple[str, int, int]]:
     """(name, first id, end id) of each granular body: the column (``scene.column``, named
     ``"column"``), then each ``[[body]]`` in turn; granular ids come first and in that order
     (:func:`build`)."""
+    walls = wall_points(cfg) if cfg.bodies else None
+    return _body_ranges(cfg, walls, named_points(cfg, walls) if cfg.bodies else ())
+
+
+def _body_ranges(cfg: Config, walls, named) -> list[tuple[str, int, int]]:
+    """:func:`body_id_ranges` with the shorthand walls' and the named boundaries' points
+    given (a body's points near them are dropped; only needed where there are bodies)."""
     out, n = [], 0
     if cfg.scene.column:
         n = len(column_points(cfg))
         out.append(("column", 0, n))
     if cfg.bodies:
-        walls = wall_points(cfg)
-        bnd = np.concatenate([walls, *named_points(cfg, walls)])
-        _, _, _, counts = _granular_parts(cfg, bnd)
+        _, _, _, counts = _granular_parts(cfg, np.concatenate([walls, *named]))
         for body, c in zip(cfg.bodies, counts[1 if cfg.scene.column else 0:]):
             out.append((body.name, n, n + c))
             n += c
@@ -263,9 +268,7 @@ def named_id_ranges(cfg: Config) -> list[tuple[str, int, int, float]]:
     then the shorthand walls', then each named boundary's in turn (:func:`build`)."""
     walls = wall_points(cfg)
     named = named_points(cfg, walls)
-    n = len(granular_points(cfg, np.concatenate([walls, *named]))[0]) if cfg.bodies else \
-        len(column_points(cfg))
-    n += len(walls)
+    n = max((hi for _, _, hi in _body_ranges(cfg, walls, named)), default=0) + len(walls)
     out = []
     for b, pts in zip(cfg.boundaries, named):
         out.append((b.name, n, n + len(pts), b.remove_tb))
