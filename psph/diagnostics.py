@@ -121,13 +121,14 @@ def beyond_faces(x, y, faces, tol):
 
 
 @nb.njit(cache=True)
-def local_reductions(n_owned, kind, m, x, v, rho, nnb, faces, quads, tol, y_out, up, sums,
-                     maxes):
+def local_reductions(n_owned, a, faces, quads, tol, y_out, up, sums, maxes):
     """Fill ``sums`` = (sum m z, sum m |v|^2, grains beyond a face by more than ``tol``,
-    grains below ``y_out``) and ``maxes`` = (front x, top y, max speed, max rho).
+    grains below ``y_out``) and ``maxes`` = (front x, top y, max speed, max rho), from the
+    particles' record ``a`` (:class:`psph.particles.Arrays`: kind, m, x, v, rho, nnb).
 
     z = y cos(theta) - x sin(theta) - z_ref is the height against gravity (``up`` =
     (cos theta, sin theta, z_ref); on a level floor z = y)."""
+    kind, m, x, v, rho, nnb = a.kind, a.m, a.x, a.v, a.rho, a.nnb
     sums[:] = 0.0
     maxes[0] = -1e300
     maxes[1] = -1e300
@@ -224,8 +225,7 @@ class Diagnostics:
         """Reduce the current state; return one record (a dict over FIELDS)."""
         sim = self.sim
         p = sim.parts
-        local_reductions(p.n_owned, p.kind, p.m, p.x, p.v, p.rho, p.nnb, self._faces,
-                         self.solids(),
+        local_reductions(p.n_owned, p.record(), self._faces, self.solids(),
                          0.5 * sim.cfg.sph.d, sim.y_out, self._up, self._sums, self._maxes)
         self._sums[4] = sim.n_outflow
         self._wall_forces()

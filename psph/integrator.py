@@ -25,26 +25,53 @@ import numba as nb
 import numpy as np
 
 from . import operators as ops
+from . import schemes
 from .config import Config
 from .decomposition import Distributor
 from .diagnostics import outside_level
-from .fields import NO_FIELD
 from .neighbours import NeighbourList
 from .particles import Particles
+from .pipeline import STAGES, Pass, StepState
 from .scene import named_id_ranges
 from .physics import Physics
 
-#: an empty row list: the pair pass then takes every row held, in memory order
-NO_ROWS = np.zeros(0, np.int64)
+#: the stages of the step before its integration: the accelerations
+FORCE_STAGES = STAGES[:-1]
 
 PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "integrate",
           "halo", "migrate", "diagnostics", "output")
 
 
+@nb.njit(cache=True, inline="always")
+def keep_inside(i, x, v, vp, faces):
+    """Keep particle ``i`` inside the wall faces (D19, psph.physics.wall_faces): mirrored
+    back inside, its velocity into the wall removed (both levels); returns the corrections
+    made.  Inlined into :func:`verlet`'s loop: a call per particle costs 10x the loop."""
+    hits = 0
+    if x[i, 1] < 0.0 and faces[0] <= x[i, 0] <= faces[1]:
+        x[i, 1] = -x[i, 1]
+        v[i, 1] = max(v[i, 1], 0.0)
+        vp[i, 1] = max(vp[i, 1], 0.0)
+        hits += 1
+    if x[i, 1] < faces[4]:
+        if x[i, 0] < faces[2]:
+            x[i, 0] = 2.0 * faces[2] - x[i, 0]
+            v[i, 0] = max(v[i, 0], 0.0)
+            vp[i, 0] = max(vp[i, 0], 0.0)
+            hits += 1
+        elif x[i, 0] > faces[3]:
+            x[i, 0] = 2.0 * faces[3] - x[i, 0]
+            v[i, 0] = min(v[i, 0], 0.0)
+            vp[i, 0] = min(vp[i, 0], 0.0)
+            hits += 1
+    return hits
+
+
 @nb.njit(cache=True)
-def verlet(n_owned, kind, x, v, vp, acc, accd, damp, xref, dt, first_order, faces, y_out):
+def verlet(n_owned, a, accd, damp, dt, first_order, faces, y_out):
     """Advance owned granular particles one step; return (max |v|, max |x - xref|, wall
-    corrections).
+    corrections).  ``a`` is the particles' record (:class:`psph.particles.Arrays`: reads
+    kind, acc, xref; updates x, v, vp).
 
     Verlet (Monaghan 2005): x^{n+1} = x^n + dt v^n + dt^2/2 a^n and
     v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step.  With
@@ -61,6 +88,7 @@ def verlet(n_owned, kind, x, v, vp, acc, accd, damp, xref, dt, first_order, face
     one) makes the displacement infinite, so that every rank rebuilds, and removes it, after
     this very step: when grains leave does not depend on when the lists were last built.
     """
+    kind, x, v, vp, acc, xref = a.kind, a.x, a.v, a.vp, a.acc, a.xref
     vmax2 = 0.0
     dmax2 = 0.0
     hits = 0
@@ -77,24 +105,7 @@ def verlet(n_owned, kind, x, v, vp, acc, accd, damp, xref, dt, first_order, face
             vp[i, c] = v[i, c] + dt * ad
             v[i, c] = vn
             x[i, c] = xn
-        # the wall faces (D19, psph.physics.wall_faces): mirrored back inside, velocity
-        # into the wall removed; fused here, as a call per particle costs 10x this loop
-        if x[i, 1] < 0.0 and faces[0] <= x[i, 0] <= faces[1]:
-            x[i, 1] = -x[i, 1]
-            v[i, 1] = max(v[i, 1], 0.0)
-            vp[i, 1] = max(vp[i, 1], 0.0)
-            hits += 1
-        if x[i, 1] < faces[4]:
-            if x[i, 0] < faces[2]:
-                x[i, 0] = 2.0 * faces[2] - x[i, 0]
-                v[i, 0] = max(v[i, 0], 0.0)
-                vp[i, 0] = max(vp[i, 0], 0.0)
-                hits += 1
-            elif x[i, 0] > faces[3]:
-                x[i, 0] = 2.0 * faces[3] - x[i, 0]
-                v[i, 0] = min(v[i, 0], 0.0)
-                vp[i, 0] = min(vp[i, 0], 0.0)
-                hits += 1
+        hits += keep_inside(i, x, v, vp, faces)
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
         if sp2 > vmax2:
             vmax2 = sp2
@@ -106,6 +117,22 @@ def verlet(n_owned, kind, x, v, vp, acc, accd, damp, xref, dt, first_order, face
         if x[i, 1] < y_out:
             dmax2 = np.inf
     return np.sqrt(vmax2), np.sqrt(dmax2), hits
+
+
+def verlet_pass(walls: np.ndarray, y_leave: float, damping: bool) -> Pass:
+    """The declared pass of :func:`verlet` (:mod:`psph.pipeline`): the owned grains'
+    update, kept inside the wall faces ``walls``, a grain below ``y_leave`` flagged; its
+    maxima and wall corrections go to the state's report (``vmax``, ``dmax``, ``hits``)."""
+
+    def run(st) -> None:
+        p = st.parts
+        st.grow()
+        st.report["vmax"], st.report["dmax"], st.report["hits"] = verlet(
+            p.n_owned, p.record(), st.accd, damping, st.dt, st.first_order, walls, y_leave)
+
+    return Pass("Verlet", "integrate", ("x", "v", "vp", "xref", "acc", "dt")
+                + (("accd",) if damping else ()), ("x", "v", "vp"), run,
+                "x, v by the two-level Verlet scheme; the wall faces (D19)", "integrate")
 
 
 def outflow(parts: Particles, y_out: float) -> int:
@@ -177,16 +204,12 @@ class Simulation:
         # neighbours' neighbours), plus the skin the lists tolerate
         self.halo_width = cfg.halo_width
         self.nlist = NeighbourList(self.h + self.skin)
-        #: partial sums of the pair-once momentum pass (grown with the particle arrays)
-        self._sums = np.zeros((0, 4))
-        #: the damping of the step, applied to both Verlet levels: the non-affine
-        #: viscosity's (D29, with its partial sums) and the contact damping's (D30)
-        self.accd = np.zeros((0, 2))
-        #: whether any damping is on (else ``accd`` is never read)
-        self.has_damping = (self.momentum.nonaffine != 0.0
-                            or any(f.damping for f in ph.body_forces))
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
+        #: what each pass of the step receives (psph.pipeline): the particles, the lists,
+        #: the halo, the step's buffers (the pair-once sums; the damping of both Verlet
+        #: levels, D29/D30) and the step
+        self.st = StepState(self.parts, self.nlist, dist, self.timers)
         self.n_rebuilds = 0
         #: wall-face corrections of owned particles on this rank (D19)
         self.wall_hits = 0
@@ -201,11 +224,14 @@ class Simulation:
         self.named = named_id_ranges(cfg)
         #: the gates among them (remove_tb > 0): (t_b, first id, end id)
         self.gates = [(tb, lo, hi) for _, lo, hi, tb in self.named if tb > 0]
+        #: the step as a checked pipeline of declared passes (psph.schemes)
+        self.scheme = schemes.paper(cfg, ph, self.momentum,
+                                    lambda damping: verlet_pass(self.walls, self.y_leave,
+                                                                damping))
+        #: whether any pass writes a damping (else ``accd`` is never read)
+        self.has_damping = "accd" in schemes.written(self.scheme.passes)
         self.vmax = 0.0
         self.dmax = 0.0
-        #: whether the ghosts still hold the last step's state (their refresh is left to
-        #: the next pair pass, :meth:`_pair_pass`, or to :meth:`sync`)
-        self._ghosts_stale = False
         #: this rank's request to stop (a signal number, or any positive code; 0: none),
         #: and the largest over all ranks after the last step (psph.driver.StopRequest)
         self.stop_request = 0.0
@@ -240,7 +266,7 @@ class Simulation:
             self.n_rebalances += 1
         self.timers.lap("migrate")
         dist.build_halo(p, self.halo_width)
-        self._ghosts_stale = False
+        self.st.ghosts_stale = False
         self.timers.lap("halo")
         p.xref[: p.n] = p.x[: p.n]
         self.nlist.build(p.x[: p.n], p.id[: p.n], p.n_owned)
@@ -274,9 +300,22 @@ class Simulation:
     # ---------------------------------------------------------------- physics
     def refresh_derived(self) -> None:
         """Fill the derived fields (kernel values, summation density, volumes, P, neighbour
-        counts) of the current state without advancing it, for output and diagnostics."""
+        counts) of the current state without advancing it, for output and diagnostics: the
+        scheme's first pass, the kernel and density sweep."""
         self.sync()
-        self._pair_pass()
+        self.scheme.passes[0].run(self.st)
+        if not self.physics.density.continuity:
+            self.physics.model.volumes_and_pressures(self.parts)
+
+    @property
+    def accd(self) -> np.ndarray:
+        """The damping of the step, applied to both Verlet levels (D29, D30)."""
+        self.st.grow()
+        return self.st.accd
+
+    @property
+    def _ghosts_stale(self) -> bool:
+        return self.st.ghosts_stale
 
     def velocity_gradient(self) -> np.ndarray:
         """The velocity gradient L of the current state, (n, 4), by the step's own strain-rate
@@ -290,122 +329,53 @@ class Simulation:
         if self.corr_strain:
             ops.correction(p.n, p.x, p.m, p.rho, nl.offsets, nl.nbr, nl.fw, True, minv)
         grad = np.zeros((p.n, 4))
-        self.physics.wall_velocity.set(self)
+        self.physics.wall_velocity.set(self.st)
         ops.gradient_pass(p.n, p.kind, p.x, p.v, p.vol, minv, nl.offsets, nl.nbr, nl.fw, grad)
-        self.physics.wall_velocity.restore(self)
+        self.physics.wall_velocity.restore(self.st)
         return grad
 
     def sync(self) -> None:
         """Refresh the ghosts now if :meth:`step` left it to the next step, so that they hold
         the state of this step: call it before reading anything of the ghosts (or of the
         wall forces, the derived fields) between steps."""
-        if self._ghosts_stale:
+        if self.st.ghosts_stale:
             self.dist.refresh_halo(self.parts)
-            self._ghosts_stale = False
-
-    def _pair_pass(self) -> bool:
-        """Kernel values of every list entry and the density (or its rate), one sweep, with
-        the volumes and pressures of the stress model (before the sweep with the continuity
-        equation, whose density is already this step's; after it with summation).  Where
-        the walls' velocity is the same in every term, the sweep also sums the velocity
-        gradient and, with the correction, M_i^-1, and finishes the gradient; returns
-        whether it did.
-
-        Where the ghosts still hold the last step's state (:meth:`step`), their refresh is
-        posted first, the rows that read no ghost are done while it is in flight, then it is
-        finished and the other rows are done: the same bits in either order, since each row
-        writes only its own values."""
-        p, nl, ph, dist = self.parts, self.nlist, self.physics, self.dist
-        cont = ph.density.continuity
-        fuse = cont and not ph.wall_velocity.sets_velocity
-        if self._ghosts_stale:
-            dist.start_refresh(p)
-            self.timers.lap("halo")
-            if cont:
-                ph.model.volumes_and_pressures(p, 0, p.n_owned)
-            self._rows_pass(nl.n_inner, nl.rows[: nl.n_inner], cont, fuse)
-            self.timers.lap("density")
-            dist.finish_refresh(p)
-            self._ghosts_stale = False
-            self.timers.lap("halo")
-            if cont:
-                # the ghosts' volumes, from their refreshed density
-                ph.model.volumes_and_pressures(p, p.n_owned, p.n)
-            self._rows_pass(p.n - nl.n_inner, nl.rows[nl.n_inner: p.n], cont, fuse)
-        else:
-            if cont:
-                ph.model.volumes_and_pressures(p)
-            self._rows_pass(p.n, NO_ROWS, cont, fuse)
-        if not cont:
-            ph.model.volumes_and_pressures(p)
-        return fuse
-
-    def _rows_pass(self, n: int, rows: np.ndarray, cont: bool, fuse: bool) -> None:
-        """:func:`psph.operators.pair_pass` over the ``n`` rows ``rows`` (the first ``n`` in
-        memory order where ``rows`` is empty)."""
-        p, nl, ph = self.parts, self.nlist, self.physics
-        ops.pair_pass(n, rows, p.x, p.v, p.m, p.kind, nl.offsets, nl.nbr, ph.kernel.prm, cont,
-                      ph.wall_stress.needs_boundary_w or ph.wall_velocity.needs_boundary_w,
-                      nl.w, nl.fw, p.rho, p.drho if cont else NO_FIELD, p.nnb, p.vol, fuse,
-                      self.corr_strain, p.grad, p.minv)
+            self.st.ghosts_stale = False
 
     def compute_forces(self) -> None:
-        """All SPH passes of a step, ending with the accelerations of owned particles."""
-        p, nl, ph, tm = self.parts, self.nlist, self.physics, self.timers
-        fused = self._pair_pass()
-        tm.lap("density")
-        if self.corr_strain and not fused:
-            ops.correction(p.n, p.x, p.m, p.rho, nl.offsets, nl.nbr, nl.fw, True, p.minv)
-            tm.lap("correction")
-        # a no-slip wall's velocity in the strain rate and the viscosity (D26), then at rest
-        ph.wall_velocity.set(self)
-        if not fused:
-            ops.gradient_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, nl.offsets, nl.nbr, nl.fw,
-                              p.grad)
-        ph.model.deviator(self)
-        ph.wall_stress.apply(self)
-        tm.lap("stress")
-        self.momentum_pass(nl.fw, p.acc)
-        ph.wall_velocity.restore(self)
-        for force in ph.body_forces:
-            force.apply(self)
-        tm.lap("acceleration")
+        """All SPH passes of a step up to the accelerations of the owned particles: the
+        scheme's passes before its integration."""
+        self.st.dt = self.dt
+        self.scheme.run(self.st, FORCE_STAGES)
 
     def momentum_pass(self, fw: np.ndarray, acc: np.ndarray, once: bool = True) -> None:
         """The momentum equation (18) of the owned particles into ``acc``, over the list
         entries where ``fw`` (the gradient kernel's W'/r) is non-zero: ``nlist.fw`` for the
         step, each pair visited once (:func:`psph.operators.momentum`); with ``once`` False,
         over the full rows (a wall's entries alone for the force on it, psph.diagnostics)."""
-        p, nl = self.parts, self.nlist
+        p, st = self.parts, self.st
+        lists = self.nlist.record()._replace(fw=fw)
         if not once:
-            ops.acceleration(p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind,
-                             p.minv, nl.offsets, nl.nbr, fw, self.momentum, acc, p.grad)
+            ops.acceleration(p.n_owned, p.record(), lists, self.momentum, acc)
             return
-        if self._sums.shape[0] < p.n:
-            self._sums = np.zeros((p.capacity, 4))
-            self.accd = np.zeros((p.capacity, 2))
-        ops.momentum(p.n, p.n_owned, p.x, p.v, p.m, p.rho, p.vol, p.p, p.s, p.kind, p.minv,
-                     nl.offsets, nl.nbr, fw, nl.by_id, nl.first_up, self.momentum, self._sums,
-                     acc, p.grad, self.accd)
+        st.grow()
+        ops.momentum(p.n, p.n_owned, p.record(), lists, self.momentum, st.sums, acc, st.accd)
 
     def step(self) -> None:
-        """Advance one time step."""
-        p, tm = self.parts, self.timers
-        tm.reset_clock()
-        self.compute_forces()
-        dt = self.dt
-        first = self.step_count % self.cfg.sph.verlet_reset == 0
-        vloc, dloc, hits = verlet(p.n_owned, p.kind, p.x, p.v, p.vp, p.acc, self.accd,
-                                  self.has_damping, p.xref, dt, first,
-                                  self.walls, self.y_leave)
-        self.physics.density.integrate(self, dt, first)
-        self.wall_hits += hits
-        tm.lap("integrate")
+        """Advance one time step: the scheme's passes, in order (psph.pipeline), then one
+        reduction, and the lists rebuilt or the ghosts' refresh left to the next step."""
+        st = self.st
+        self.timers.reset_clock()
+        st.dt = self.dt
+        st.first_order = self.step_count % self.cfg.sph.verlet_reset == 0
+        self.scheme.run(st)
+        self.wall_hits += st.report["hits"]
         # one message: the CFL speed, the list's displacement and any rank's stop request
-        self.vmax, self.dmax, self.stop = self.dist.max3(vloc, dloc, self.stop_request)
-        tm.lap("halo")
+        self.vmax, self.dmax, self.stop = self.dist.max3(st.report["vmax"], st.report["dmax"],
+                                                         self.stop_request)
+        self.timers.lap("halo")
         tb0 = self.tb
-        self.t += dt
+        self.t += st.dt
         self.step_count += 1
         self.dt = self.cfl_dt(self.vmax)
         if self._open_gates(tb0) or 2.0 * self.dmax > self.skin:
@@ -413,7 +383,7 @@ class Simulation:
         else:
             # the ghosts' refresh is left to the next step's pair pass, which does the
             # strip's interior rows while its messages are in flight (or to :meth:`sync`)
-            self._ghosts_stale = self.dist.has_halo
+            st.ghosts_stale = self.dist.has_halo
 
     @property
     def tb(self) -> float:

@@ -7,8 +7,35 @@ whatever the decomposition: that is what makes 1-, 2- and 4-rank runs bitwise id
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba as nb
 import numpy as np
+
+
+class Lists(NamedTuple):
+    """The lists as one record for the numba passes: the CSR ``offsets`` and neighbours
+    ``nbr``, each entry's W_f(r) ``w`` and W'(r)/r ``fw``, and the rows' ``order`` with each
+    row's first entry ``start`` (the pair-once sweep of :func:`psph.operators.momentum`:
+    ascending id, from the first higher id; a sweep of whole rows: any rows, ``offsets``)."""
+
+    offsets: np.ndarray
+    nbr: np.ndarray
+    w: np.ndarray
+    fw: np.ndarray
+    order: np.ndarray
+    start: np.ndarray
+
+
+NO_ENTRIES = np.zeros(0)
+NO_ROWS = np.zeros(0, np.int64)
+
+
+def lists(offsets, nbr, fw, w=None, order=None, start=None) -> Lists:
+    """A :class:`Lists` record; an entry array or row order not given is of no rows, a start
+    not given is ``offsets`` (whole rows)."""
+    return Lists(offsets, nbr, NO_ENTRIES if w is None else w, fw,
+                 NO_ROWS if order is None else order, offsets if start is None else start)
 
 
 @nb.njit(cache=True)
@@ -141,6 +168,15 @@ class NeighbourList:
         self.rows = np.zeros(0, np.int64)
         self.n_inner = 0
         self._inner = np.zeros(0, np.bool_)
+        self._record = None
+
+    def record(self) -> Lists:
+        """The lists as one :class:`Lists` record for the step's passes (made anew at each
+        build)."""
+        if self._record is None:
+            self._record = Lists(self.offsets, self.nbr, self.w, self.fw, self.by_id,
+                                 self.first_up)
+        return self._record
 
     def build(self, x: np.ndarray, ids: np.ndarray, n_owned: int | None = None) -> None:
         """Rebuild the lists for positions ``x`` (n, 2) with global ids ``ids`` (n,).
@@ -151,6 +187,7 @@ class NeighbourList:
         """
         n = x.shape[0]
         n_owned = n if n_owned is None else int(n_owned)
+        self._record = None
         if self._cell_of.shape[0] < n:
             cap = int(n * 1.25) + 16
             self._cell_of = np.empty(cap, np.int64)

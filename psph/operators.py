@@ -44,12 +44,102 @@ class Momentum(NamedTuple):
     nonaffine: float = 0.0
 
 
+class PairFlags(NamedTuple):
+    """What :func:`pair_pass` computes: the continuity equation (else summation density),
+    W_f on boundary rows (``mirror``: a wall stress or velocity reads it), the velocity
+    gradient fused into the sweep, and with it M_i^-1 (``corr``)."""
+
+    continuity: bool
+    mirror: bool
+    fuse: bool
+    corr: bool
+
+
+@nb.njit(cache=True, inline="always")
+def kernel_pair(r2, kc, want_w):
+    """(W'(r)/r, W_f(r)) of an entry at r^2 = ``r2`` inside h, from the kernel's constants
+    ``kc`` = (h, cf, cg, gradient form, poly, h^2, 1/h^2, cg/h^2); W_f only with ``want_w``
+    (else 0).  With the derivative of (13) as gradient kernel (D4, ``poly``), W'/r and W are
+    polynomials in q^2 = r^2/h^2: no square root and no division per entry."""
+    h, cf, cg, gk, poly, h2, inv_h2, cg_h2 = kc
+    if poly:
+        q2 = r2 * inv_h2
+        f = fw_f_q2(q2, cg_h2)
+        wk = w_f_q2(q2, cf) if want_w else 0.0
+    else:
+        r = math.sqrt(r2)
+        f = dw(r, h, cg, gk) / r
+        wk = w_f(r, h, cf) if want_w else 0.0
+    return f, wk
+
+
+@nb.njit(cache=True, inline="always")
+def pair_row(i, a, nl, kc, w0, flags):
+    """One row of :func:`pair_pass`: writes fw (and, where wanted, w) of the entries of row
+    ``i``; returns its density sum (rate or value), its granular neighbours inside h, the
+    sums of M_i (xx, yy, xy) and those of (12) before M_i^-1 (xx, xy, yx, yy)."""
+    x, v, m, kind, vol = a.x, a.v, a.m, a.kind, a.vol
+    offsets, nbr, w, fw = nl.offsets, nl.nbr, nl.w, nl.fw
+    continuity = flags.continuity
+    h2 = kc[5]
+    acc = 0.0 if continuity else m[i] * w0
+    cnt = 0
+    want_w = (not continuity) or (flags.mirror and kind[i] != 0)
+    sums = flags.fuse and kind[i] == 0
+    moment = flags.fuse and flags.corr
+    mxx = 0.0
+    myy = 0.0
+    mxy = 0.0
+    rxx = 0.0
+    rxy = 0.0
+    ryx = 0.0
+    ryy = 0.0
+    vix = v[i, 0]
+    viy = v[i, 1]
+    for k in range(offsets[i], offsets[i + 1]):
+        j = nbr[k]
+        dx = x[i, 0] - x[j, 0]
+        dy = x[i, 1] - x[j, 1]
+        r2 = dx * dx + dy * dy
+        if not (r2 < h2 and r2 > 0.0):
+            fw[k] = 0.0
+            if want_w:
+                w[k] = 0.0
+            continue
+        f, wk = kernel_pair(r2, kc, want_w)
+        fw[k] = f
+        if want_w:
+            w[k] = wk
+        if continuity:
+            acc += m[j] * f * ((vix - v[j, 0]) * dx + (viy - v[j, 1]) * dy)
+        else:
+            acc += m[j] * wk
+        if moment:
+            fm = -vol[j] * f
+            mxx += fm * dx * dx
+            myy += fm * dy * dy
+            mxy += fm * dx * dy
+        if sums:
+            txx, txy, tyx, tyy = gradient_term(vol[j] * f, dx, dy, v[j, 0] - vix, v[j, 1] - viy)
+            rxx += txx
+            rxy += txy
+            ryx += tyx
+            ryy += tyy
+        if kind[j] == 0:
+            cnt += 1
+    return acc, cnt, (mxx, myy, mxy), (rxx, rxy, ryx, ryy)
+
+
 @nb.njit(cache=True)
-def pair_pass(n, rows, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, fw, rho, drho,
-              nnb, vol, fuse, corr, grad, minv):
+def pair_pass(n, rows, a, nl, kp, flags):
     """Kernel values of the list entries of ``n`` rows, then their density, in one sweep;
-    with ``fuse``, the velocity gradient's sums too.  The rows are 0, ..., n - 1 in memory
-    order where ``rows`` is empty, else ``rows[:n]`` (indices into the particles held).
+    with ``fuse``, the velocity gradient's sums too.
+
+    ``a`` is the particles' record (:class:`psph.particles.Arrays`: reads x, v, m, kind, vol;
+    writes rho or drho, nnb, and with ``fuse`` grad and minv), ``nl`` the lists'
+    (:class:`psph.neighbours.Lists`: writes w, fw), ``flags`` a :class:`PairFlags`.  The
+    rows are 0, ..., n - 1 in memory order where ``rows`` is empty, else ``rows[:n]``
+    (indices into the particles held).
     Each row reads the others' state and writes only its own, so any split of the rows into
     several calls gives the same bits (:class:`psph.neighbours.NeighbourList` ``rows``).
 
@@ -70,90 +160,35 @@ def pair_pass(n, rows, x, v, m, kind, offsets, nbr, kp, continuity, mirror, w, f
     sums) into ``minv``, and the granular rows' sums times it, L = R M_i^-1.
     """
     h = kp.h
-    cf = kp.cf
-    cg = kp.cg
-    gk = kp.gradient
-    # with the derivative of (13) as gradient kernel (D4), W'/r and W are polynomials in
-    # q^2 = r^2/h^2: no square root and no division per entry
-    poly = gk == GradientKernel.INTERPOLATION
     h2 = h * h
     inv_h2 = 1.0 / h2
-    cg_h2 = cg * inv_h2
-    w0 = w_f(0.0, h, cf)
+    kc = (h, kp.cf, kp.cg, kp.gradient, kp.gradient == GradientKernel.INTERPOLATION, h2,
+          inv_h2, kp.cg * inv_h2)
+    w0 = w_f(0.0, h, kp.cf)
     ordered = len(rows) == 0
+    grad, minv = a.grad, a.minv
     for r in range(n):
         i = r if ordered else rows[r]
-        acc = 0.0 if continuity else m[i] * w0
-        cnt = 0
-        want_w = (not continuity) or (mirror and kind[i] != 0)
-        sums = fuse and kind[i] == 0
-        moment = fuse and corr
-        mxx = 0.0
-        myy = 0.0
-        mxy = 0.0
-        rxx = 0.0
-        rxy = 0.0
-        ryx = 0.0
-        ryy = 0.0
-        vix = v[i, 0]
-        viy = v[i, 1]
-        for k in range(offsets[i], offsets[i + 1]):
-            j = nbr[k]
-            dx = x[i, 0] - x[j, 0]
-            dy = x[i, 1] - x[j, 1]
-            r2 = dx * dx + dy * dy
-            if r2 < h2 and r2 > 0.0:
-                if poly:
-                    q2 = r2 * inv_h2
-                    f = fw_f_q2(q2, cg_h2)
-                    wk = w_f_q2(q2, cf) if want_w else 0.0
-                else:
-                    r = math.sqrt(r2)
-                    f = dw(r, h, cg, gk) / r
-                    wk = w_f(r, h, cf) if want_w else 0.0
-                fw[k] = f
-                if want_w:
-                    w[k] = wk
-                if continuity:
-                    acc += m[j] * f * ((vix - v[j, 0]) * dx + (viy - v[j, 1]) * dy)
-                else:
-                    acc += m[j] * wk
-                if moment:
-                    fm = -vol[j] * f
-                    mxx += fm * dx * dx
-                    myy += fm * dy * dy
-                    mxy += fm * dx * dy
-                if sums:
-                    txx, txy, tyx, tyy = gradient_term(vol[j] * f, dx, dy, v[j, 0] - vix,
-                                                       v[j, 1] - viy)
-                    rxx += txx
-                    rxy += txy
-                    ryx += tyx
-                    ryy += tyy
-                if kind[j] == 0:
-                    cnt += 1
-            else:
-                fw[k] = 0.0
-                if want_w:
-                    w[k] = 0.0
-        if continuity:
-            drho[i] = acc
+        acc, cnt, mm, rr = pair_row(i, a, nl, kc, w0, flags)
+        if flags.continuity:
+            a.drho[i] = acc
         else:
-            rho[i] = acc
-        nnb[i] = cnt
-        if moment:
-            a, b, c = inverse_moment(mxx, myy, mxy)
-            minv[i, 0] = a
-            minv[i, 1] = b
-            minv[i, 2] = c
+            a.rho[i] = acc
+        a.nnb[i] = cnt
+        sums = flags.fuse and a.kind[i] == 0
+        if flags.fuse and flags.corr:
+            ma, mb, mc = inverse_moment(mm[0], mm[1], mm[2])
+            minv[i, 0] = ma
+            minv[i, 1] = mb
+            minv[i, 2] = mc
             if sums:
                 grad[i, 0], grad[i, 1], grad[i, 2], grad[i, 3] = corrected(
-                    a, b, c, rxx, rxy, ryx, ryy)
+                    ma, mb, mc, rr[0], rr[1], rr[2], rr[3])
         elif sums:
-            grad[i, 0] = rxx
-            grad[i, 1] = rxy
-            grad[i, 2] = ryx
-            grad[i, 3] = ryy
+            grad[i, 0] = rr[0]
+            grad[i, 1] = rr[1]
+            grad[i, 2] = rr[2]
+            grad[i, 3] = rr[3]
 
 
 @nb.njit(cache=True)
@@ -258,13 +293,16 @@ def gradient_pass(n, kind, x, v, vol, minv, offsets, nbr, fw, grad):
 
 
 @nb.njit(cache=True, inline="always")
-def pair_force(f, dx, dy, dvx, dvy, txx, tyy, txy, mxx, myy, mxy, corr, rsum, eh2, acs_h):
+def pair_force(f, dx, dy, dvx, dvy, t, mm, corr, rsum, eh2, acs_h):
     """The terms of a pair (i, j) in (18), from scalars only (a call per entry that passed
     arrays would cost two reference counts each): f = W'(r_ij)/r_ij, x_ij, u_ij,
-    T = sigma_i + sigma_j, M_i^-1 + M_j^-1 (with ``corr``) and rho_i + rho_j.  Returns the
+    T = sigma_i + sigma_j as (xx, yy, xy), M_i^-1 + M_j^-1 (with ``corr``) as (xx, yy, xy)
+    and rho_i + rho_j.  Returns the
     stress part F = T . G_ij, the viscous factor q = Pi_ij / m_j (0 unless approaching) and
     G_ij; i gets S_j F / rho_i + m_j q G_ij.  Every input is symmetric in (i, j) or changes
     sign with it, so (j, i) gives the same bits with the sign of G."""
+    txx, tyy, txy = t
+    mxx, myy, mxy = mm
     gx = f * dx
     gy = f * dy
     if corr:
@@ -301,8 +339,7 @@ def nonaffine_term(f, dx, dy, dvx, dvy, lxx, lxy, lyx, lyy, nu4, rsum):
     return c * ux, c * uy
 
 
-def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, mp, acc,
-                 grad=None, accd=None):
+def acceleration(n_owned, a, nl, mp, acc, accd=None):
     """Momentum (18) as resolved: du_i/dt = sum_j S_j (sigma_i + sigma_j)/rho_i . G_ij
     - sum_j m_j Pi_ij G_ij + g, with G_ij = grad W_ij, or (M_i^-1 + M_j^-1)/2 grad W_ij
     with ``corr`` (both antisymmetric in i, j, so pair forces cancel).
@@ -312,25 +349,86 @@ def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw,
     sum_j 4 nu m_j (W'/r)_ij du_ij / (rho_i + rho_j), du_ij = u_ij - (L_i + L_j) x_ij / 2
     from the velocity gradients ``grad`` (required then), goes to ``accd`` (n_owned, 2).
     Written for owned granular particles; others get zero.
-    ``mp`` is the :class:`Momentum` record.  Over the full rows of the owned particles:
+    ``a`` is the particles' record (:class:`psph.particles.Arrays`), ``nl`` the lists'
+    (:class:`psph.neighbours.Lists`; its ``fw`` chooses the entries), ``mp`` the
+    :class:`Momentum` record.  Over the full rows of the owned particles:
     the wall-force diagnostics (which select a wall's entries of the granular rows) and the
     tests; the step visits each pair once (:func:`momentum`), to the same bits.
     """
-    rows = np.arange(n_owned, dtype=np.int64)
-    if grad is None:
+    if a.grad.shape[0] == 0:
         if mp.nonaffine != 0.0:
             raise ValueError("acceleration: the non-affine viscosity needs grad")
-        grad = np.zeros((len(x), 4))
+        a = a._replace(grad=np.zeros((len(a.x), 4)))
     if accd is None:
         accd = np.zeros((n_owned, 2))
-    momentum(n_owned, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, rows,
-             offsets, mp, np.zeros((n_owned, 4)), acc, grad, accd, False)
+    rows = np.arange(n_owned, dtype=np.int64)
+    momentum(n_owned, n_owned, a, nl._replace(order=rows, start=nl.offsets), mp,
+             np.zeros((n_owned, 4)), acc, accd, False)
+
+
+@nb.njit(cache=True, inline="always")
+def momentum_row(i, a, nl, mc, sums, accd, once):
+    """The terms of row ``i`` of :func:`momentum`, from entry ``nl.start[i]`` on, with the
+    constants ``mc`` = (corr, e_r h^2, a_mu Cs h, 4 nu); with ``once`` each term is passed on
+    to j's partial sums.  Returns (stress x, stress y, viscous x, viscous y) summed from
+    i's partial sums on, and the non-affine damping (x, y)."""
+    x, v, m, rho, vol, p, s, kind, minv, grad = (a.x, a.v, a.m, a.rho, a.vol, a.p, a.s, a.kind,
+                                                 a.minv, a.grad)
+    nbr, fw = nl.nbr, nl.fw
+    corr, eh2, acs_h, nu4 = mc
+    xi = x[i, 0]
+    yi = x[i, 1]
+    vxi = v[i, 0]
+    vyi = v[i, 1]
+    sixx = s[i, 0] - p[i]
+    siyy = s[i, 1] - p[i]
+    sixy = s[i, 2]
+    rhoi = rho[i]
+    ax, ay, vx, vy = sums[i, 0], sums[i, 1], sums[i, 2], sums[i, 3]
+    dampx = accd[i, 0] if nu4 != 0.0 else 0.0
+    dampy = accd[i, 1] if nu4 != 0.0 else 0.0
+    for k in range(nl.start[i], nl.offsets[i + 1]):
+        f = fw[k]
+        j = nbr[k]
+        if f == 0.0 or (kind[i] != 0 and kind[j] != 0):
+            continue
+        fx, fy, q, cgx, cgy = pair_force(
+            f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
+            (sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2]),
+            (minv[i, 0] + minv[j, 0], minv[i, 1] + minv[j, 1], minv[i, 2] + minv[j, 2]), corr,
+            rhoi + rho[j], eh2, acs_h)
+        ax += vol[j] * fx
+        ay += vol[j] * fy
+        if q != 0.0:
+            vx += (m[j] * q) * cgx
+            vy += (m[j] * q) * cgy
+        na = nu4 != 0.0 and kind[i] == 0 and kind[j] == 0
+        if na:
+            ux, uy = nonaffine_term(f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
+                                    grad[i, 0] + grad[j, 0], grad[i, 1] + grad[j, 1],
+                                    grad[i, 2] + grad[j, 2], grad[i, 3] + grad[j, 3], nu4,
+                                    rhoi + rho[j])
+            dampx += m[j] * ux
+            dampy += m[j] * uy
+        if once:
+            sums[j, 0] -= vol[i] * fx
+            sums[j, 1] -= vol[i] * fy
+            if q != 0.0:
+                sums[j, 2] -= (m[i] * q) * cgx
+                sums[j, 3] -= (m[i] * q) * cgy
+            if na:
+                accd[j, 0] -= m[i] * ux
+                accd[j, 1] -= m[i] * uy
+    return ax, ay, vx, vy, dampx, dampy
 
 
 @nb.njit(cache=True)
-def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, order, start,
-             mp, sums, acc, grad, accd, once=True):
+def momentum(n, n_owned, a, nl, mp, sums, acc, accd, once=True):
     """:func:`acceleration` with each pair visited once.
+
+    ``a`` is the particles' record (reads x, v, m, rho, vol, p, s, kind, minv, grad), ``nl``
+    the lists' (offsets, nbr, fw, and the rows' ``order`` and ``start``); ``acc`` and
+    ``accd`` are written.
 
     The rows of all ``n`` particles held are taken in ``order`` (ascending global id), each
     from entry ``start[i]`` (its first neighbour of a higher id) on; a pair's terms
@@ -345,75 +443,26 @@ def momentum(n, n_owned, x, v, m, rho, vol, p, s, kind, minv, offsets, nbr, fw, 
     (the integrator applies it as a damping, :func:`psph.integrator.verlet`); ``accd`` also
     holds its partial sums until a row is reached.
     """
-    corr = mp.corr
-    eh2 = mp.eps_visc * mp.h * mp.h
-    acs_h = mp.alpha_visc * mp.cs * mp.h
+    mc = (mp.corr, mp.eps_visc * mp.h * mp.h, mp.alpha_visc * mp.cs * mp.h, mp.nonaffine)
     nu4 = mp.nonaffine
+    kind = a.kind
     for i in range(n):
         for c in range(4):
             sums[i, c] = 0.0
         if nu4 != 0.0:
             accd[i, 0] = 0.0
             accd[i, 1] = 0.0
-    for r in range(len(order)):
-        i = order[r]
+    for r in range(len(nl.order)):
+        i = nl.order[r]
         if kind[i] != 0 and not once:
             acc[i, 0] = 0.0
             acc[i, 1] = 0.0
             continue
-        xi = x[i, 0]
-        yi = x[i, 1]
-        vxi = v[i, 0]
-        vyi = v[i, 1]
-        sixx = s[i, 0] - p[i]
-        siyy = s[i, 1] - p[i]
-        sixy = s[i, 2]
-        mixx = minv[i, 0]
-        miyy = minv[i, 1]
-        mixy = minv[i, 2]
-        rhoi = rho[i]
-        ax = sums[i, 0]
-        ay = sums[i, 1]
-        vx = sums[i, 2]
-        vy = sums[i, 3]
-        dampx = accd[i, 0] if nu4 != 0.0 else 0.0
-        dampy = accd[i, 1] if nu4 != 0.0 else 0.0
-        for k in range(start[i], offsets[i + 1]):
-            f = fw[k]
-            j = nbr[k]
-            if f == 0.0 or (kind[i] != 0 and kind[j] != 0):
-                continue
-            fx, fy, q, cgx, cgy = pair_force(
-                f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
-                sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2],
-                mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2], corr, rhoi + rho[j],
-                eh2, acs_h)
-            ax += vol[j] * fx
-            ay += vol[j] * fy
-            if q != 0.0:
-                vx += (m[j] * q) * cgx
-                vy += (m[j] * q) * cgy
-            na = nu4 != 0.0 and kind[i] == 0 and kind[j] == 0
-            if na:
-                ux, uy = nonaffine_term(f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0],
-                                        vyi - v[j, 1], grad[i, 0] + grad[j, 0],
-                                        grad[i, 1] + grad[j, 1], grad[i, 2] + grad[j, 2],
-                                        grad[i, 3] + grad[j, 3], nu4, rhoi + rho[j])
-                dampx += m[j] * ux
-                dampy += m[j] * uy
-            if once:
-                sums[j, 0] -= vol[i] * fx
-                sums[j, 1] -= vol[i] * fy
-                if q != 0.0:
-                    sums[j, 2] -= (m[i] * q) * cgx
-                    sums[j, 3] -= (m[i] * q) * cgy
-                if na:
-                    accd[j, 0] -= m[i] * ux
-                    accd[j, 1] -= m[i] * uy
+        ax, ay, vx, vy, dampx, dampy = momentum_row(i, a, nl, mc, sums, accd, once)
         if i < n_owned:
             if kind[i] == 0:
-                acc[i, 0] = ax / rhoi + vx + mp.grav_x
-                acc[i, 1] = ay / rhoi + vy + mp.grav
+                acc[i, 0] = ax / a.rho[i] + vx + mp.grav_x
+                acc[i, 1] = ay / a.rho[i] + vy + mp.grav
             else:
                 acc[i, 0] = 0.0
                 acc[i, 1] = 0.0

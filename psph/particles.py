@@ -7,9 +7,46 @@ this rank, ``[n_owned, n)`` are ghost copies.
 """
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from .fields import FIELDS, layout, ordered
+
+
+class Arrays(NamedTuple):
+    """The particle arrays of one rank as one record, the argument through which the numba
+    passes read and write them (a field the run does not hold is an array of no rows)."""
+
+    kind: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    vp: np.ndarray
+    xref: np.ndarray
+    m: np.ndarray
+    rho: np.ndarray
+    rhop: np.ndarray
+    drho: np.ndarray
+    p: np.ndarray
+    s: np.ndarray
+    vol: np.ndarray
+    minv: np.ndarray
+    grad: np.ndarray
+    acc: np.ndarray
+    nnb: np.ndarray
+    ed: np.ndarray
+
+
+def _empty(name: str) -> np.ndarray:
+    f = FIELDS[name]
+    return np.zeros((0,) if f.ncomp == 0 else (0, f.ncomp), f.dtype)
+
+
+def arrays(**given) -> Arrays:
+    """An :class:`Arrays` record of the arrays ``given`` by name, the others of no rows (for
+    the tests and the diagnostics, which call the passes on arrays of their own)."""
+    return Arrays(**{name: given[name] if given.get(name) is not None else _empty(name)
+                     for name in Arrays._fields})
 
 
 class Particles:
@@ -37,7 +74,14 @@ class Particles:
         self.n_owned = 0
         self.n = 0
         self.capacity = 0
+        self._record = None
         self._alloc(max(int(capacity), 16))
+
+    def record(self) -> Arrays:
+        """The arrays held as one :class:`Arrays` record (made anew only when they grow)."""
+        if self._record is None:
+            self._record = arrays(**{name: getattr(self, name) for name in Arrays._fields})
+        return self._record
 
     def _alloc(self, cap: int) -> None:
         keep = self.n
@@ -51,6 +95,7 @@ class Particles:
                 arr[:keep] = old[:keep]
             setattr(self, name, arr)
         self.capacity = cap
+        self._record = None
 
     def reserve(self, n: int) -> None:
         """Make room for at least ``n`` particles, keeping the first ``self.n``."""

@@ -4,6 +4,7 @@ import pytest
 
 from psph import scene
 from psph.integrator import Simulation
+from psph.particles import arrays
 
 from conftest import serial_dist
 
@@ -142,8 +143,8 @@ def test_a_damping_given_to_both_verlet_levels_decays_without_the_parasitic_mode
                 accd[:] = a
             else:
                 acc[:] = a
-            verlet(1, np.zeros(1, np.int8), x, v, vp, acc, accd, damp, np.zeros((1, 2)), 1.0,
-                   k == 0, faces, -np.inf)
+            verlet(1, arrays(kind=np.zeros(1, np.int8), x=x, v=v, vp=vp, acc=acc,
+                             xref=np.zeros((1, 2))), accd, damp, 1.0, k == 0, faces, -np.inf)
         out[damp] = abs(v[0, 0])
     assert out[True] == pytest.approx((1 - lam_dt) ** steps, rel=1e-12)
     assert out[False] > 10.0

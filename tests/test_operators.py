@@ -4,7 +4,8 @@ import pytest
 
 from psph import operators as ops
 from psph.kernels import dw_f, dw_g, kernel_constants
-from psph.neighbours import NeighbourList
+from psph.neighbours import NeighbourList, lists
+from psph.particles import arrays
 from psph.physics.kernel import Params as KernelParams
 from psph.scene import lattice_kernel_sum
 
@@ -13,6 +14,23 @@ from conftest import lattice_cloud
 D, RHO0 = 1.0, 1.0
 #: no row list: the pair pass takes the rows 0, ..., n - 1
 ALL = np.zeros(0, np.int64)
+
+
+def pair_pass(n, rows, x, v, m, kind, nl, kp, continuity, mirror, w, fw, rho, drho, nnb, vol,
+              fuse, corr, grad, minv):
+    """:func:`psph.operators.pair_pass` on these arrays (its records made here)."""
+    ops.pair_pass(n, rows, arrays(x=x, v=v, m=m, kind=kind, rho=rho, drho=drho, nnb=nnb,
+                                  vol=vol, grad=grad, minv=minv),
+                  lists(nl.offsets, nl.nbr, fw, w), kp, ops.PairFlags(continuity, mirror, fuse,
+                                                                      corr))
+
+
+def acceleration(n_owned, x, v, m, rho, vol, p, s, kind, minv, nl, fw, mp, acc, grad=None,
+                 accd=None):
+    """:func:`psph.operators.acceleration` on these arrays (its records made here)."""
+    ops.acceleration(n_owned, arrays(x=x, v=v, m=m, rho=rho, vol=vol, p=p, s=s, kind=kind,
+                                     minv=minv, grad=grad), lists(nl.offsets, nl.nbr, fw), mp,
+                     acc, accd)
 
 
 def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1, v=None, kind=None):
@@ -28,7 +46,7 @@ def setup(x, h_over_d=1.1, lattice="hex", variant="normalised", gk=1, v=None, ki
     v = np.zeros((n, 2)) if v is None else v
     kind = np.zeros(n, np.int8) if kind is None else kind
     nl.drho, nl.nnb = np.zeros(n), np.zeros(n, np.int64)
-    ops.pair_pass(n, ALL, x, v, m, kind, nl.offsets, nl.nbr, KernelParams(h, cf, cg, gk),
+    pair_pass(n, ALL, x, v, m, kind, nl, KernelParams(h, cf, cg, gk),
                   True, False, nl.w, nl.fw, np.zeros(n), nl.drho, nl.nnb, np.zeros(n), False, False,
                   np.zeros((n, 4)), np.zeros((n, 3)))
     return h, cf, cg, m, nl
@@ -101,7 +119,7 @@ def test_pair_forces_sum_to_zero(corr, gk):
     minv = np.zeros((n, 3))
     ops.correction(n, x, m, rho, nl.offsets, nl.nbr, nl.fw, corr, minv)
     acc = np.zeros((n, 2))
-    ops.acceleration(n, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr, nl.fw,
+    acceleration(n, x, v, m, rho, m / rho, p, s, kind, minv, nl, nl.fw,
                      ops.Momentum(h, corr, 0.5, 20.0, 0.001, -9.81), acc)
     total = (m[:, None] * acc).sum(axis=0)
     scale = np.abs(m[:, None] * acc).sum()
@@ -115,8 +133,8 @@ def two_particles(r, v_rel=0.0, rho=1.01):
     rhoa = np.full(2, rho * RHO0)
     p = np.maximum(rhoa / RHO0 - 1.0, 0.0) * 400.0
     acc = np.zeros((2, 2))
-    ops.acceleration(2, x, v, m, rhoa, m / rhoa, p, np.zeros((2, 3)), np.zeros(2, np.int8),
-                     np.zeros((2, 3)), nl.offsets, nl.nbr, nl.fw,
+    acceleration(2, x, v, m, rhoa, m / rhoa, p, np.zeros((2, 3)), np.zeros(2, np.int8),
+                     np.zeros((2, 3)), nl, nl.fw,
                      ops.Momentum(h, False, 0.1, 20.0, 0.001, 0.0), acc)
     return acc
 
@@ -140,9 +158,9 @@ def test_density_summation_is_rho0_on_the_lattice():
     h, cf, cg, m, nl = setup(x)
     rho = np.zeros(n)
     nnb = np.zeros(n, np.int64)
-    ops.pair_pass(n, ALL, x, np.zeros((n, 2)), m, np.zeros(n, np.int8), nl.offsets,
-                  nl.nbr, KernelParams(h, cf, cg, 1), False, False, nl.w, nl.fw, rho, np.zeros(0),
-                  nnb, np.zeros(n), False, False, np.zeros((n, 4)), np.zeros((n, 3)))
+    pair_pass(n, ALL, x, np.zeros((n, 2)), m, np.zeros(n, np.int8), nl,
+              KernelParams(h, cf, cg, 1), False, False, nl.w, nl.fw, rho, np.zeros(0),
+              nnb, np.zeros(n), False, False, np.zeros((n, 4)), np.zeros((n, 3)))
     inner = interior(x, 1.5 * h)
     np.testing.assert_allclose(rho[inner], RHO0, rtol=1e-13)
     assert np.all(nnb[inner] == 6)
@@ -179,7 +197,7 @@ def _shuffled_state(seed, corr, fuse_corr=False):
     p = np.maximum(rho / RHO0 - 1.0, 0.0) * 400.0
     drho, nnb, grad = np.zeros(n), np.zeros(n, np.int64), np.zeros((n, 4))
     minv = np.full((n, 3), np.nan)
-    ops.pair_pass(n, ALL, x, v, m, kind, nl.offsets, nl.nbr, KernelParams(h, cf, cf, 1),
+    pair_pass(n, ALL, x, v, m, kind, nl, KernelParams(h, cf, cf, 1),
                   True, False, nl.w, nl.fw, rho, drho, nnb, m / rho, True, fuse_corr, grad, minv)
     if not fuse_corr:
         ops.correction(n, x, m, rho, nl.offsets, nl.nbr, nl.fw, corr, minv)
@@ -197,10 +215,12 @@ def test_each_pair_once_gives_the_full_rows_to_the_bit(corr, nonaffine):
     mp = ops.Momentum(h, corr, 0.5, 20.0, 0.001, -9.81, 0.3, nonaffine)
     full, once = np.zeros((n, 2)), np.full((n, 2), np.nan)
     dfull, donce = np.zeros((n_owned, 2)), np.full((n, 2), np.nan)
-    ops.acceleration(n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
+    acceleration(n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl,
                      nl.fw, mp, full, grad, dfull)
-    ops.momentum(n, n_owned, x, v, m, rho, m / rho, p, s, kind, minv, nl.offsets, nl.nbr,
-                 nl.fw, nl.by_id, nl.first_up, mp, np.zeros((n, 4)), once, grad, donce)
+    ops.momentum(n, n_owned, arrays(x=x, v=v, m=m, rho=rho, vol=m / rho, p=p, s=s, kind=kind,
+                                    minv=minv, grad=grad),
+                 lists(nl.offsets, nl.nbr, nl.fw, order=nl.by_id, start=nl.first_up), mp,
+                 np.zeros((n, 4)), once, donce)
     assert np.array_equal(once[:n_owned], full[:n_owned])
     if nonaffine:
         assert np.array_equal(donce[:n_owned], dfull)
@@ -243,7 +263,7 @@ def test_the_pair_pass_over_a_split_of_the_rows_gives_the_same_bits(fuse_corr):
         g, mi = np.full((n, 4), np.nan), np.full((n, 3), np.nan)
         for rows in parts:
             # an empty part is n = 0 rows (an empty list with n > 0 would be every row)
-            ops.pair_pass(len(rows), rows, x, v, m, kind, nl.offsets, nl.nbr,
+            pair_pass(len(rows), rows, x, v, m, kind, nl,
                           KernelParams(h, cf, cf, 1), True, True, w, fw, rho, drho, nnb, m / rho,
                           True, fuse_corr, g, mi)
         out[name] = (fw[: nl.offsets[n]], drho, nnb, g[kind == 0], mi if fuse_corr else None)
@@ -260,8 +280,8 @@ def _damping(x, v, grad, nu4=1.0, h_over_d=1.1):
     rho = np.full(n, RHO0)
     mp = ops.Momentum(h, False, 0.0, 20.0, 0.001, 0.0, 0.0, nu4)
     acc, accd = np.zeros((n, 2)), np.zeros((n, 2))
-    ops.acceleration(n, x, v, m, rho, m / rho, np.zeros(n), np.zeros((n, 3)),
-                     np.zeros(n, np.int8), np.zeros((n, 3)), nl.offsets, nl.nbr, nl.fw, mp, acc,
+    acceleration(n, x, v, m, rho, m / rho, np.zeros(n), np.zeros((n, 3)),
+                     np.zeros(n, np.int8), np.zeros((n, 3)), nl, nl.fw, mp, acc,
                      grad, accd)
     return m, accd
 
@@ -289,9 +309,9 @@ def test_the_non_affine_viscosity_damps_the_odd_even_shear_mode():
     v[:, 0] = np.where(row % 2 == 0, 0.01, -0.01)
     h, cf, cg, m, nl = setup(x, v=v)
     grad = np.zeros((len(x), 4))
-    ops.pair_pass(len(x), ALL, x, v, m, np.zeros(len(x), np.int8), nl.offsets,
-                  nl.nbr, KernelParams(h, cf, cf, 1), True, False, nl.w, nl.fw, np.zeros(len(x)),
-                  nl.drho, nl.nnb, m / RHO0, True, False, grad, np.zeros((len(x), 3)))
+    pair_pass(len(x), ALL, x, v, m, np.zeros(len(x), np.int8), nl,
+              KernelParams(h, cf, cf, 1), True, False, nl.w, nl.fw, np.zeros(len(x)),
+              nl.drho, nl.nnb, m / RHO0, True, False, grad, np.zeros((len(x), 3)))
     bulk = interior(x, 2.5 * D)
     assert np.abs(grad[bulk]).max() < 1e-12
     _, accd = _damping(x, v, grad)
@@ -306,9 +326,9 @@ def test_the_non_affine_viscosity_conserves_momentum_and_never_adds_energy():
     v = rng.normal(size=x.shape)
     h, cf, cg, m, nl = setup(x, v=v)
     grad = np.zeros((len(x), 4))
-    ops.pair_pass(len(x), ALL, x, v, m, np.zeros(len(x), np.int8), nl.offsets,
-                  nl.nbr, KernelParams(h, cf, cf, 1), True, False, nl.w, nl.fw, np.zeros(len(x)),
-                  nl.drho, nl.nnb, m / RHO0, True, True, grad, np.zeros((len(x), 3)))
+    pair_pass(len(x), ALL, x, v, m, np.zeros(len(x), np.int8), nl,
+              KernelParams(h, cf, cf, 1), True, False, nl.w, nl.fw, np.zeros(len(x)),
+              nl.drho, nl.nnb, m / RHO0, True, True, grad, np.zeros((len(x), 3)))
     m, accd = _damping(x, v, grad)
     assert np.abs((m[:, None] * accd).sum(axis=0)).max() < 1e-12 * np.abs(m[:, None] * accd).sum()
     power = float((m[:, None] * accd * v).sum())

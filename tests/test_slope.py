@@ -15,6 +15,8 @@ from psph.diagnostics import Diagnostics
 from psph.driver import initial_share, run
 from psph.integrator import Simulation
 from psph.io import complete_snapshots
+from psph.neighbours import lists
+from psph.particles import arrays
 
 from conftest import serial_dist
 
@@ -35,9 +37,10 @@ def test_gravity_is_turned_by_the_slope(theta):
     x = np.array([[0.0, 0.0]])
     acc = np.zeros((1, 2))
     mp = ops.Momentum(0.01, False, 0.0, 20.0, 0.001, gy, gx)
-    ops.acceleration(1, x, np.zeros((1, 2)), np.ones(1), np.ones(1), np.ones(1), np.zeros(1),
-                     np.zeros((1, 3)), np.zeros(1, np.int8), np.ones((1, 3)),
-                     np.zeros(2, np.int64), np.zeros(0, np.int64), np.zeros(0), mp, acc)
+    ops.acceleration(1, arrays(x=x, v=np.zeros((1, 2)), m=np.ones(1), rho=np.ones(1),
+                            vol=np.ones(1), p=np.zeros(1), s=np.zeros((1, 3)),
+                            kind=np.zeros(1, np.int8), minv=np.ones((1, 3))),
+                     lists(np.zeros(2, np.int64), np.zeros(0, np.int64), np.zeros(0)), mp, acc)
     np.testing.assert_allclose(acc[0], [gx, gy])
 
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 from ..keys import ConfigError, Key
+from ..pipeline import Pass
 from . import eos
 
 
@@ -78,6 +79,11 @@ class Component:
         """Fastest signal speed it adds to the CFL condition, m/s (0: none)."""
         return 0.0
 
+    def passes(self, *args) -> list[Pass]:
+        """Its declared passes of the step (:mod:`psph.pipeline`), in order; none here.  A
+        body force is given the names that the passes before it write."""
+        return []
+
 
 def fail(source: str, key: str, value, why: str) -> None:
     """Raise the one-line :class:`ConfigError` of a failed cross-key check."""
@@ -92,6 +98,9 @@ class StressModel(Component):
 
     fields = ("s",)
     holds_shear = False
+    #: what its deviator pass reads and writes beyond grad, p, s and dt (docs: the pipeline)
+    reads = ()
+    writes = ()
 
     def __init__(self, cfg):
         self.rho0 = cfg.rho0
@@ -104,11 +113,20 @@ class StressModel(Component):
         eos.volumes_and_pressures(lo, parts.n if hi is None else hi, parts.m, parts.rho,
                                   self.rho0, self.b, parts.vol, parts.p)
 
-    def deviator(self, sim) -> None:
+    def deviator(self, st) -> None:
         """New deviator of every granular particle held, from the previous one in ``s`` and
         the velocity gradient of this step in ``grad`` (a local update, no sweep over the
-        lists); :meth:`volumes_and_pressures` has been called this step."""
+        lists), with the step's state ``st`` (:class:`psph.pipeline.StepState`);
+        :meth:`volumes_and_pressures` has been called this step."""
         raise NotImplementedError
+
+    def passes(self, *args) -> list[Pass]:
+        """The deviator's local update, one pass."""
+        return [Pass(f"{self.name} deviator", "local", ("grad", "p", "s", "dt") + self.reads,
+                     ("s",) + self.writes, self.deviator, self.update, "stress")]
+
+    #: what the deviator pass computes, with the equation (docs/model.md)
+    update = "s of the stress model"
 
     def wave_speed(self) -> float:
         """The sound speed Cs of (5)."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 import numba as nb
 
 from ..keys import Key
+from ..pipeline import Pass
 from .component import Component
 from .contact_friction import lone_share, normal_damping, relative_velocity
 
@@ -80,6 +81,8 @@ class ContactDamping(Component):
     def __init__(self, cfg):
         super().__init__(cfg)
         self.most = cfg.scene.contact_damping_neighbours
+        #: whether it adds to a damping an earlier pass wrote (set by :meth:`passes`)
+        self.keep = False
         #: grains damped on this rank in the last step
         self.damped = 0
 
@@ -91,16 +94,28 @@ class ContactDamping(Component):
         # the rate zeta_c Cs / d at which a contact is loaded (D30, as D21)
         return cfg.scene.contact_damping * cfg.sph.cs / cfg.sph.d
 
-    def apply(self, sim) -> None:
-        """Write the damping of the owned grains with few neighbours to ``sim.accd``."""
-        p, nl, mp = sim.parts, sim.nlist, sim.momentum
-        self.damped = damp_contacts(p.n_owned, p.kind, p.nnb, p.v, mp.grav_x, mp.grav,
-                                    self.prm, sim.dt, p.acc, self.most, nl.offsets, nl.nbr,
-                                    nl.fw, sim.accd, mp.nonaffine != 0.0)
+    def apply(self, st) -> None:
+        """Write the damping of the owned grains with few neighbours to ``st.accd``."""
+        p, nl = st.parts, st.nlist
+        gx, gy = self.cfg.gravity
+        self.damped = damp_contacts(p.n_owned, p.kind, p.nnb, p.v, gx, gy, self.prm, st.dt,
+                                    p.acc, self.most, nl.offsets, nl.nbr, nl.fw, st.accd,
+                                    self.keep)
 
-    def wall_reaction(self, sim, push, push_c, wall, out, c) -> None:
+    def passes(self, written=()) -> list[Pass]:
+        """One pass; it adds to the damping ``accd`` where an earlier pass wrote it (the
+        non-affine viscosity, D29), else it writes every owned row."""
+        self.keep = "accd" in written
+        return [Pass("contact damping", "correction",
+                     ("kind", "nnb", "v", "v_rest", "push", "fw", "dt")
+                     + (("accd",) if self.keep else ()), ("accd",), self.apply,
+                     "a_d = -min(zeta_c Cs/d, 1/dt) (u.n) n of grains with few neighbours "
+                     "(D30)")]
+
+    def wall_reaction(self, st, push, push_c, wall, out, c) -> None:
         """Add to ``out[c:c+2]`` the reaction of this step's damping of lone grains on one
         wall (:func:`psph.physics.contact_friction.lone_share`)."""
-        p, mp = sim.parts, sim.momentum
-        lone_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, mp.grav_x, mp.grav,
-                   0.0, 0.0, min(self.prm, 1.0 / sim.dt), out, c)
+        p = st.parts
+        gx, gy = self.cfg.gravity
+        lone_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, gx, gy,
+                   0.0, 0.0, min(self.prm, 1.0 / st.dt), out, c)

@@ -12,6 +12,7 @@ import math
 import numba as nb
 
 from ..keys import Key
+from ..pipeline import Pass
 from .component import Component
 
 
@@ -184,19 +185,25 @@ class ContactFriction(Component):
     def params(self, cfg) -> float:
         return cfg.scene.contact_friction
 
-    def apply(self, sim) -> None:
+    def apply(self, st) -> None:
         """Brake the sliding of the owned grains with few neighbours along the push on them."""
-        p, nl = sim.parts, sim.nlist
-        mp = sim.momentum
-        self.braked = grain_friction(p.n_owned, p.kind, p.nnb, p.v, mp.grav_x, mp.grav,
-                                     self.prm, sim.dt, p.acc, self.most, nl.offsets, nl.nbr,
-                                     nl.fw)
+        p, nl = st.parts, st.nlist
+        gx, gy = self.cfg.gravity
+        self.braked = grain_friction(p.n_owned, p.kind, p.nnb, p.v, gx, gy, self.prm, st.dt,
+                                     p.acc, self.most, nl.offsets, nl.nbr, nl.fw)
 
-    def wall_reaction(self, sim, push, push_c, wall, out, c) -> None:
+    def passes(self, written=()) -> list[Pass]:
+        return [Pass("contact friction", "correction",
+                     ("kind", "nnb", "v", "v_rest", "push", "fw", "dt"), ("acc",), self.apply,
+                     "Coulomb friction min(mu_c |f|, |u_t|/(2 dt)) of grains with few "
+                     "neighbours (D27, D28)")]
+
+    def wall_reaction(self, st, push, push_c, wall, out, c) -> None:
         """Add to ``out[c:c+2]`` the reaction of this step's friction of lone grains on one
         wall (:func:`lone_share`): ``push`` the grains' acceleration by every boundary
         particle, ``push_c`` by that wall's (each plus g); ``wall`` is unused (the share
         follows the push)."""
-        p, mp = sim.parts, sim.momentum
-        lone_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, mp.grav_x, mp.grav,
-                   self.prm, 0.5 / sim.dt, 0.0, out, c)
+        p = st.parts
+        gx, gy = self.cfg.gravity
+        lone_share(p.n_owned, p.kind, p.nnb, p.m, p.v, push, push_c, gx, gy,
+                   self.prm, 0.5 / st.dt, 0.0, out, c)

@@ -7,6 +7,7 @@ import numba as nb
 
 from ..fields import NO_FIELD
 from ..keys import Key
+from ..pipeline import Pass
 from .component import Component
 
 KEYS = {
@@ -44,12 +45,17 @@ class Continuity(Component):
     def params(self, cfg) -> float:
         return cfg.rho0 if cfg.sph.density_floor else 0.0
 
-    def integrate(self, sim, dt: float, first_order: bool) -> None:
-        """Advance the owned particles' density over ``dt``."""
-        p = sim.parts
+    def integrate(self, st) -> None:
+        """Advance the owned particles' density over the step ``st.dt``."""
+        p = st.parts
         dil = p.ed is not None
-        integrate(p.n_owned, p.rho, p.rhop, p.drho, p.ed if dil else NO_FIELD, dil, self.prm, dt,
-                  first_order)
+        integrate(p.n_owned, p.rho, p.rhop, p.drho, p.ed if dil else NO_FIELD, dil, self.prm,
+                  st.dt, st.first_order)
+
+    def passes(self, *args) -> list[Pass]:
+        return [Pass("continuity density", "integrate", ("rho", "rhop", "drho", "ed", "dt"),
+                     ("rho", "rhop"), self.integrate,
+                     "rho by Verlet from (1), kept >= rho0 (1 - e_d) (D2, D13)", "integrate")]
 
 
 class Summation(Component):
@@ -59,5 +65,5 @@ class Summation(Component):
     name = "summation density"
     continuity = False
 
-    def integrate(self, sim, dt: float, first_order: bool) -> None:
+    def integrate(self, st) -> None:
         """Nothing to advance: the pair pass sums the density anew."""

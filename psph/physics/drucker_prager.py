@@ -87,6 +87,7 @@ class DruckerPrager(StressModel):
     """``material.model = "drucker_prager"``."""
 
     name = "drucker_prager"
+    update = "s: the elastic trial and the Drucker-Prager return (D16)"
     KEYS = {**KEYS, **ys.KEYS, **elastic.KEYS}
     uses = ("material.psi_deg",) + ys.USES + elastic.USES
     holds_shear = True
@@ -124,7 +125,16 @@ class DruckerPrager(StressModel):
         else:
             super().volumes_and_pressures(parts, lo, hi)
 
-    def deviator(self, sim) -> None:
-        p = sim.parts
+    @property
+    def reads(self) -> tuple:
+        return ("ed",) if self.dilatant else ()
+
+    @property
+    def writes(self) -> tuple:
+        # dilatancy raises e_d and P (D16)
+        return ("ed", "p") if self.dilatant else ()
+
+    def deviator(self, st) -> None:
+        p = st.parts
         ed = p.ed if self.dilatant else NO_FIELD
-        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, ed, sim.dt, self.prm)
+        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, ed, st.dt, self.prm)

@@ -132,6 +132,7 @@ class Stationary(StressModel):
     "hypoplastic"`` with ``material.deviator`` = implicit, explicit or paper."""
 
     name = "hypoplastic (stationary)"
+    update = "s by the stationary hypoplastic law (4), the Drucker-Prager relaxation (7)"
     KEYS = {**KEYS, **ys.KEYS}
     uses = ("material.c0", "material.deviator", "material.visc_cap") + ys.USES
 
@@ -148,6 +149,6 @@ class Stationary(StressModel):
         return Params(mat.c0, mat.eta, int(Form[mat.deviator.upper()]), lam_max, alpha, kc,
                       ys.n_invariant(cfg))
 
-    def deviator(self, sim) -> None:
-        p = sim.parts
+    def deviator(self, st) -> None:
+        p = st.parts
         deviator_pass(p.n, p.kind, p.grad, p.p, p.s, self.prm)

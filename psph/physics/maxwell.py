@@ -62,6 +62,7 @@ class Maxwell(StressModel):
     """``material.model = "hypoplastic"`` with ``material.deviator = "maxwell"``."""
 
     name = "hypoplastic (maxwell)"
+    update = "s by the Maxwell form of the hypoplastic law (4), (7)"
     KEYS = {**HYPO_KEYS, **ys.KEYS, **elastic.KEYS}
     uses = ("material.c0", "material.deviator") + ys.USES + elastic.USES
     holds_shear = True
@@ -79,6 +80,6 @@ class Maxwell(StressModel):
     def wave_speed(self) -> float:
         return elastic.wave_speed(self.cfg)
 
-    def deviator(self, sim) -> None:
-        p = sim.parts
-        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, sim.dt, self.prm)
+    def deviator(self, st) -> None:
+        p = st.parts
+        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, st.dt, self.prm)

@@ -99,6 +99,7 @@ class MuI(StressModel):
     """``material.model = "mu_i"``."""
 
     name = "mu_i"
+    update = "s: the Jaumann elastic trial capped at mu(I) P (D23)"
     KEYS = {**KEYS}
     uses = tuple(KEYS) + ("material.rho_s",) + elastic.USES
     holds_shear = True
@@ -106,6 +107,7 @@ class MuI(StressModel):
     def __init__(self, cfg):
         super().__init__(cfg)
         self._own = any(b.material for b in cfg.bodies)
+        self.reads = ("mat",) if self._own else ()
 
     @classmethod
     def check(cls, cfg, source: str) -> None:
@@ -129,7 +131,7 @@ class MuI(StressModel):
     def wave_speed(self) -> float:
         return elastic.wave_speed(self.cfg)
 
-    def deviator(self, sim) -> None:
-        p = sim.parts
-        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, sim.dt, self.prm,
+    def deviator(self, st) -> None:
+        p = st.parts
+        deviator_pass(p.n, p.kind, p.grad, p.p, p.s, st.dt, self.prm,
                       p.mat if self._own else NO_FIELD)

@@ -8,6 +8,7 @@ import numba as nb
 import numpy as np
 
 from ..keys import Key
+from ..pipeline import Pass
 from .component import Component
 
 KEYS = {
@@ -56,7 +57,12 @@ class SideWalls(Component):
         sc = cfg.scene
         return 2.0 * np.tan(np.radians(sc.side_wall_friction_deg)) / sc.channel_width
 
-    def apply(self, sim) -> None:
+    def apply(self, st) -> None:
         """Add the walls' friction to the owned granular particles' acceleration."""
-        p = sim.parts
-        side_wall_friction(p.n_owned, p.kind, p.v, p.rho, p.p, self.prm, sim.dt, p.acc)
+        p = st.parts
+        side_wall_friction(p.n_owned, p.kind, p.v, p.rho, p.p, self.prm, st.dt, p.acc)
+
+    def passes(self, written=()) -> list[Pass]:
+        return [Pass("side-wall friction", "correction", ("kind", "v", "rho", "p", "acc", "dt"),
+                     ("acc",), self.apply, "a -= min(2 tan(delta_w) P/(rho W), |u|/(2 dt)) "
+                     "u/|u| (D20)")]

@@ -4,9 +4,12 @@ at a wall do not bounce back almost elastically from the boundary particles' pre
 from __future__ import annotations
 
 import numba as nb
+import numpy as np
 
 from ..keys import Key
+from ..pipeline import Pass
 from .component import Component
+from .wall_faces import faces_of
 
 KEYS = {
     "scene.wall_damping": Key(0.0, float, "-",
@@ -90,19 +93,27 @@ class WallDamping(Component):
         # the contact's reach h - d/2 and the damping rate zeta Cs / d (D21)
         return cfg.h - 0.5 * cfg.sph.d, cfg.scene.wall_damping * cfg.sph.cs / cfg.sph.d
 
-    def apply(self, sim) -> None:
-        """Add the damping to the owned granular particles' acceleration."""
-        p = sim.parts
-        reach, rate = self.prm
-        damp_normal(p.n_owned, p.kind, p.x, p.v, sim.physics.faces.true_array, reach, rate,
-                    sim.dt, p.acc)
+    def __init__(self, cfg):
+        super().__init__(cfg)
+        self.faces = np.array(faces_of(cfg))
 
-    def wall_reaction(self, sim, push, push_c, wall, out, c) -> None:
+    def apply(self, st) -> None:
+        """Add the damping to the owned granular particles' acceleration."""
+        p = st.parts
+        reach, rate = self.prm
+        damp_normal(p.n_owned, p.kind, p.x, p.v, self.faces, reach, rate, st.dt, p.acc)
+
+    def passes(self, written=()) -> list[Pass]:
+        return [Pass("wall damping", "correction", ("kind", "x", "v", "acc", "dt"), ("acc",),
+                     self.apply, "a_n -= min(zeta Cs/d, 1/(2 dt)) u_n of grains at a wall "
+                     "(D21)")]
+
+    def wall_reaction(self, st, push, push_c, wall, out, c) -> None:
         """Add to ``out[c:c+2]`` the reaction of the damping on wall number ``wall``
         (:func:`wall_share`; nothing on a named boundary, which it does not damp)."""
         if wall < 0:
             return
-        p = sim.parts
+        p = st.parts
         reach, rate = self.prm
-        wall_share(p.n_owned, p.kind, p.m, p.x, p.v, sim.physics.faces.true_array, reach,
-                   rate, sim.dt, wall, out, c)
+        wall_share(p.n_owned, p.kind, p.m, p.x, p.v, self.faces, reach, rate, st.dt, wall,
+                   out, c)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from ..keys import Key
 from ..operators import boundary_shepard, zero_boundary
+from ..pipeline import Pass
 from .component import Component
 
 KEYS = {
@@ -35,10 +36,14 @@ class Mirror(Component):
     uses = tuple(KEYS)
     needs_boundary_w = True
 
-    def apply(self, sim) -> None:
+    def apply(self, st) -> None:
         """Set the boundary particles' deviator."""
-        p, nl = sim.parts, sim.nlist
+        p, nl = st.parts, st.nlist
         mirror_pass(p.n, p.kind, p.s, nl.offsets, nl.nbr, nl.w)
+
+    def passes(self, *args) -> list[Pass]:
+        return [Pass("wall stress", "pair", ("kind", "s", "w"), ("s_wall",), self.apply,
+                     "the boundary rows' s: Shepard mean of the grains' (D11)", "stress")]
 
 
 class PressureOnly(Component):
@@ -49,7 +54,11 @@ class PressureOnly(Component):
     uses = tuple(KEYS)
     needs_boundary_w = False
 
-    def apply(self, sim) -> None:
+    def apply(self, st) -> None:
         """Set the boundary particles' deviator to zero."""
-        p = sim.parts
+        p = st.parts
         zero_pass(p.n, p.kind, p.s)
+
+    def passes(self, *args) -> list[Pass]:
+        return [Pass("wall stress", "local", ("kind",), ("s_wall",), self.apply,
+                     "the boundary rows' s = 0 (D11)", "stress")]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from ..keys import Key
 from ..operators import boundary_shepard, zero_boundary
+from ..pipeline import Pass
 from .component import Component
 
 KEYS = {
@@ -48,11 +49,19 @@ class Rest(Component):
     def accepts(cls, cfg) -> bool:
         return cfg.scene.wall_velocity == "rest"
 
-    def set(self, sim) -> None:
+    def set(self, st) -> None:
         """Before the stress: the boundary particles' shear-term velocity (nothing here)."""
 
-    def restore(self, sim) -> None:
+    def restore(self, st) -> None:
         """After the momentum equation: the boundary particles at rest again (nothing here)."""
+
+    def shear_passes(self) -> list[Pass]:
+        """The passes that set the walls' velocity of the shear terms (none: at rest)."""
+        return []
+
+    def rest_passes(self) -> list[Pass]:
+        """The passes that put the walls back at rest after the momentum equation."""
+        return []
 
 
 class NoSlip(Rest):
@@ -66,10 +75,18 @@ class NoSlip(Rest):
     def accepts(cls, cfg) -> bool:
         return cfg.scene.wall_velocity == "no_slip"
 
-    def set(self, sim) -> None:
-        p, nl = sim.parts, sim.nlist
+    def set(self, st) -> None:
+        p, nl = st.parts, st.nlist
         extrapolate(p.n, p.kind, p.v, nl.offsets, nl.nbr, nl.w)
 
-    def restore(self, sim) -> None:
-        p = sim.parts
+    def restore(self, st) -> None:
+        p = st.parts
         at_rest(p.n, p.kind, p.v)
+
+    def shear_passes(self) -> list[Pass]:
+        return [Pass("no-slip wall velocity", "pair", ("kind", "v", "w"), ("v_wall",), self.set,
+                     "the boundary rows' v = -(Shepard mean of the grains') (D26)", "stress")]
+
+    def rest_passes(self) -> list[Pass]:
+        return [Pass("walls at rest", "local", ("kind",), ("v_wall", "v_rest"), self.restore,
+                     "the boundary rows' v = 0 again (D26)")]

@@ -1,0 +1,159 @@
+"""The discretisations as pipelines of declared passes (:mod:`psph.pipeline`).
+
+``sph.scheme = "paper"``: Potapov & Reshetnikova's (2019) discretisation (docs/model.md,
+"Discrete"): the combined kernel's sums over Verlet lists, the stress model's local update,
+the momentum equation (18) with Monaghan's viscosity, the body forces and contact laws the
+scene chooses, and the two-level Verlet scheme.  :func:`paper` assembles it from the
+configuration's components; each component contributes its own declared passes
+(``Component.passes``), the discretisation's own passes are here.
+"""
+from __future__ import annotations
+
+from . import operators as ops
+from .neighbours import NO_ROWS
+from .pipeline import Pass, Scheme
+
+#: the scheme names ``sph.scheme`` takes, with what each is
+SCHEMES = {"paper": "the paper's discretisation (combined kernel of support 1.1 d)"}
+
+
+def _pair_rows(st, n, rows, kp, flags) -> None:
+    """:func:`psph.operators.pair_pass` over the ``n`` rows ``rows`` (the first ``n`` in
+    memory order where ``rows`` is empty)."""
+    ops.pair_pass(n, rows, st.parts.record(), st.nlist.record(), kp, flags)
+
+
+def kernel_density_pass(physics, flags: ops.PairFlags) -> Pass:
+    """The kernel values of every list entry and the density (or its rate) in one sweep
+    (:func:`psph.operators.pair_pass`), with the continuity equation also the volumes and
+    pressures (5) of the stress model, before the sweep, which reads them where it sums the
+    velocity gradient (``flags.fuse``).
+
+    Where the ghosts still hold the last step's state, their refresh is posted first, the
+    rows that read no ghost are done while it is in flight, then it is finished and the
+    other rows are done: the same bits in either order, since each row writes only its own
+    values."""
+    kp, model, cont = physics.kernel.prm, physics.model, flags.continuity
+
+    def run(st) -> None:
+        p, nl, tm = st.parts, st.nlist, st.timers
+        if st.ghosts_stale:
+            st.halo.start_refresh(p)
+            tm.lap("halo")
+            if cont:
+                model.volumes_and_pressures(p, 0, p.n_owned)
+            _pair_rows(st, nl.n_inner, nl.rows[: nl.n_inner], kp, flags)
+            tm.lap("density")
+            st.halo.finish_refresh(p)
+            st.ghosts_stale = False
+            tm.lap("halo")
+            if cont:
+                # the ghosts' volumes, from their refreshed density
+                model.volumes_and_pressures(p, p.n_owned, p.n)
+            _pair_rows(st, p.n - nl.n_inner, nl.rows[nl.n_inner: p.n], kp, flags)
+        else:
+            if cont:
+                model.volumes_and_pressures(p)
+            _pair_rows(st, p.n, NO_ROWS, kp, flags)
+
+    reads = ("x", "v", "m", "kind", "lists") + (("rho", "v_wall") if cont else ())
+    writes = ("fw", "nnb") + (("w",) if flags.mirror or not cont else ())
+    if cont:
+        writes += ("drho", "vol", "p")
+    else:
+        writes += ("rho",)
+    if flags.fuse:
+        writes += ("grad",) + (("minv",) if flags.corr else ())
+    doc = ("W'/r and W_f of each entry; " + ("d rho/dt (1), S and P (5) first"
+                                             if cont else "rho by summation (15)")
+           + ("; the sums of L (12)" if flags.fuse else ""))
+    return Pass("kernel and density", "pair", reads, writes, run, doc, "density")
+
+
+def pressure_pass(physics) -> Pass:
+    """S = m/rho and P (5) from the summation density of this step."""
+    model = physics.model
+
+    def run(st) -> None:
+        model.volumes_and_pressures(st.parts)
+
+    return Pass("volumes and pressures", "local", ("m", "rho"), ("vol", "p"), run,
+                "S = m/rho, P (5)", "density")
+
+
+def correction_pass() -> Pass:
+    """M_i^-1 of the gradient kernel (:func:`psph.operators.correction`)."""
+
+    def run(st) -> None:
+        p, nl = st.parts, st.nlist
+        ops.correction(p.n, p.x, p.m, p.rho, nl.offsets, nl.nbr, nl.fw, True, p.minv)
+
+    return Pass("gradient correction", "pair", ("x", "m", "rho", "fw"), ("minv",), run,
+                "M_i^-1 of the gradient kernel (D4)", "correction")
+
+
+def gradient_pass(corr: bool) -> Pass:
+    """The velocity gradient (12) of every granular particle, a sweep of its own (M_i^-1
+    read with the correction, else the identity the field holds from the start)."""
+
+    def run(st) -> None:
+        p, nl = st.parts, st.nlist
+        ops.gradient_pass(p.n, p.kind, p.x, p.v, p.vol, p.minv, nl.offsets, nl.nbr, nl.fw,
+                          p.grad)
+
+    return Pass("velocity gradient", "pair", ("x", "v", "v_wall", "vol", "fw")
+                + (("minv",) if corr else ()), ("grad",), run, "L = sum_j S_j u_ji (x) grad W_ij M_i^-1 (12)", "stress")
+
+
+def momentum_pass(mp: ops.Momentum) -> Pass:
+    """The momentum equation (18) of the owned particles, each pair visited once
+    (:func:`psph.operators.momentum`)."""
+    damping = mp.nonaffine != 0.0
+
+    def run(st) -> None:
+        p = st.parts
+        st.grow()
+        ops.momentum(p.n, p.n_owned, p.record(), st.nlist.record(), mp, st.sums, p.acc,
+                     st.accd)
+
+    reads = ("x", "v", "v_wall", "m", "rho", "vol", "p", "s", "s_wall", "fw", "lists")
+    if mp.corr:
+        reads += ("minv",)
+    if damping:
+        reads += ("grad",)
+    return Pass("momentum", "force", reads, ("acc", "push") + (("accd",) if damping else ()),
+                run, "du/dt (18), Monaghan's viscosity, gravity"
+                + (", the non-affine viscosity into accd (D29)" if damping else ""))
+
+
+def paper(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
+    """The paper's scheme for configuration ``cfg``, with its components ``physics`` (a
+    :class:`psph.physics.Physics`), the momentum equation's record ``mp`` and the
+    integrator's pass ``integrate(damping)`` (:func:`psph.integrator.verlet_pass`; damping:
+    whether an earlier pass writes the damping ``accd``)."""
+    cont = physics.density.continuity
+    corr = cfg.sph.gradient_correction in ("strain", "all")
+    walls = physics.wall_velocity
+    flags = ops.PairFlags(cont, physics.wall_stress.needs_boundary_w or walls.needs_boundary_w,
+                          cont and not walls.sets_velocity, corr)
+    passes = [kernel_density_pass(physics, flags)]
+    if not cont:
+        passes.append(pressure_pass(physics))
+    if corr and not flags.fuse:
+        passes.append(correction_pass())
+    passes += walls.shear_passes()
+    if not flags.fuse:
+        passes.append(gradient_pass(corr))
+    passes += physics.model.passes() + physics.wall_stress.passes()
+    passes.append(momentum_pass(mp))
+    passes += walls.rest_passes()
+    for force in physics.body_forces:
+        passes += force.passes(written(passes))
+    passes.append(integrate("accd" in written(passes)))
+    passes += physics.density.passes()
+    return Scheme("paper", passes)
+
+
+def written(passes) -> set:
+    """Every name that ``passes`` write."""
+    return {w for ps in passes for w in ps.writes}
