@@ -149,6 +149,7 @@ def _schema() -> dict[str, dict[str, Key]]:
     out = {sec: dict(keys) for sec, keys in CORE_SCHEMA.items()}
     for name, key in physics.declared_keys().items():
         sec, k = name.split(".", 1)
+        out.setdefault(sec, {})
         if k in out[sec]:
             raise RuntimeError(f"{name} is declared by the core and by a component")
         out[sec][k] = key
@@ -176,6 +177,8 @@ class Config:
         self._values = values
         #: "section.key" names given by a file, data or override (not left at the default)
         self.explicit = frozenset(explicit)
+        #: warning lines for keys given under an old name (set by :func:`load`)
+        self.moved: tuple[str, ...] = ()
         #: the named rigid boundaries (``[[boundary]]`` tables, :mod:`psph.geometry`), in order
         self.boundaries = tuple(boundaries)
         #: the granular bodies (``[[body]]`` tables, :mod:`psph.geometry`), in order
@@ -385,6 +388,8 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
         sec, key, value = _parse_override(text)
         layers.append(("--set", {sec: {key: value}}))
     explicit = set()
+    #: one warning line per renamed or removed key given (psph.physics.RENAMED, REMOVED)
+    moved: list[str] = []
     tables = {"boundary": (), "body": ()}
     for source, layer in layers:
         for sec, keys in layer.items():
@@ -405,13 +410,17 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
             if not isinstance(keys, dict):
                 raise ConfigError(f"{source}: {sec} = {keys!r}: expected a [{sec}] table")
             for key, value in keys.items():
-                if key not in SCHEMA[sec]:
+                name = _current_name(source, sec, key, value, moved)
+                if name is None:
+                    continue
+                ksec, key = name.split(".", 1)
+                if key not in SCHEMA[ksec]:
                     raise ConfigError(f"{source}: unknown key {sec}.{key} = {value!r}"
                                       f"{did_you_mean(key, SCHEMA[sec], sec)} "
                                       f"(known: {', '.join(SCHEMA[sec])})")
-                values[sec][key] = _coerce(source, sec, key, SCHEMA[sec][key], value)
+                values[ksec][key] = _coerce(source, ksec, key, SCHEMA[ksec][key], value)
                 if source != "data":
-                    explicit.add(f"{sec}.{key}")
+                    explicit.add(name)
     if values["sph"]["gradient_correction"] == "auto":
         # resolved here, so that the run file records the choice made
         values["sph"]["gradient_correction"] = \
@@ -419,8 +428,31 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
     bounds = [geometry.parse(src, k, t) for src, k, t in tables["boundary"]]
     bodies = [geometry.parse_body(src, k, t) for src, k, t in tables["body"]]
     cfg = Config(values, explicit, bounds, bodies)
+    cfg.moved = tuple(moved)
     _check_consistency(cfg, path or ("--set" if overrides else "defaults"))
     return cfg
+
+
+def _current_name(source: str, sec: str, key: str, value, moved: list) -> str | None:
+    """The name ``section.key`` under which ``sec.key`` is read now: its new name where it
+    has moved (a warning line added to ``moved``, except from stored data: a run file's own
+    configuration); None for a removed key left at off (warned), which a non-zero value
+    makes a :class:`ConfigError`."""
+    name = f"{sec}.{key}"
+    if name in physics.RENAMED:
+        new = physics.RENAMED[name]
+        if source != "data":
+            moved.append(f"psph: warning: {source}: {name} is now {new} (read as {new} = "
+                         f"{value!r}); rename it")
+        return new
+    if name in physics.REMOVED:
+        if value:
+            raise ConfigError(f"{source}: {name} = {value!r}: {physics.REMOVED[name]}")
+        if source != "data":
+            moved.append(f"psph: warning: {source}: {name} is no longer a key (ignored): "
+                         f"{physics.REMOVED[name]}")
+        return None
+    return name
 
 
 def _check_consistency(cfg: Config, source: str) -> None:
@@ -561,17 +593,18 @@ def host_memory() -> float:
 
 
 def unused_keys(cfg: Config) -> list[str]:
-    """One warning line per key given explicitly that none of the chosen components reads.
+    """One warning line per key given under a name it no longer has (renamed or removed),
+    then one per key given explicitly that none of the chosen components reads.
 
     The run goes on (so that ``--set material.model=...`` on an existing scene still runs);
     each line names the key and the components that would read it.
     """
+    lines = list(cfg.moved)
     used = set(CORE_KEYS)
     for comp in physics.chosen(cfg):
         used.update(comp.uses)
     for comp in physics.all_components():
         used.update(comp.switch)
-    lines = []
     for name in sorted(cfg.explicit - used):
         readers = sorted({c.name for c in physics.all_components() if name in c.uses})
         sec, key = name.split(".", 1)

@@ -65,7 +65,7 @@ def block_keys(theta: float, d: float, cs: float, overrides=()) -> list[str]:
             'material.model="drucker_prager"', f"material.phi_deg={PHI}",
             'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
             "time.tb_end=5", "output.snapshot_every_tb=0.5",
-            "scene.contact_friction=0.0", "scene.contact_damping=0.0", *overrides]
+            "contact.friction=0.0", "contact.damping=0.0", *overrides]
 
 
 def block_config(theta: float, d: float, cs: float, overrides=()):

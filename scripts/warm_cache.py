@@ -34,8 +34,8 @@ VARIANTS = [
     ['material.model="hypoplastic"', 'material.deviator="maxwell"'],
     ['material.model="drucker_prager"', "material.psi_deg=10.0", "material.k0=0.7"],
     ['sph.density="summation"', 'sph.gradient_correction="all"'],
-    ["sph.nonaffine_visc=0.05", "scene.contact_friction_neighbours=3",
-     "scene.wall_damping=0.2", "scene.channel_width=0.1", 'scene.wall_velocity="no_slip"'],
+    ["sph.nonaffine_visc=0.05", "contact.friction_neighbours=3",
+     "scene.channel_width=0.1", 'scene.wall_velocity="no_slip"'],
     ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.slope_deg=20"],
 ]
 

@@ -35,7 +35,7 @@ def test_required_keys_exist():
     ("nosuch.key=1", "unknown section"),
     ("sph.cs=fast", "expected a number"),
     ("scene.walls=[\"left\"]", "floor"),
-    ("scene.contact_friction=-0.1", "must be >= 0"),
+    ("contact.friction=-0.1", "must be >= 0"),
 ])
 def test_invalid_values_name_key_and_value(override, words):
     with pytest.raises(ConfigError) as exc:
@@ -115,7 +115,7 @@ def test_keys_the_chosen_components_use_are_not_reported():
     cfg = load(None, [], data={"material": {"deviator": "maxwell", "visc_cap": 2.0}})
     assert unused_keys(cfg) == []
     # a component turned off by its own switch key: the key was read, to decide
-    cfg = load(None, ["scene.contact_friction=0.0", "scene.wall_damping=0.0",
+    cfg = load(None, ["contact.friction=0.0", "contact.damping=0.0",
                       "scene.channel_width=0.0"])
     assert unused_keys(cfg) == []
 

@@ -37,14 +37,15 @@ def test_force_datasets_follow_the_walls_of_the_scene():
 
 
 def grain_accelerations(sim):
-    """The owned particles' accelerations of the current state, as the step makes them:
-    the momentum equation's pair terms, then the body forces (D21, D27), plus the damping
-    that the integrator applies beside them (D29, D30)."""
+    """The owned particles' accelerations of the current state, as the next step makes them
+    (its dt): the momentum equation's pair terms, then the body forces, plus the damping
+    that the integrator applies beside them (D29, and the contact law D27/D30)."""
     p = sim.parts
     saved, saved_d = p.acc.copy(), sim.accd.copy()
     sim.momentum_pass(sim.nlist.fw, p.acc)
+    sim.st.dt = sim.dt
     for force in sim.physics.body_forces:
-        force.apply(sim)
+        force.apply(sim.st)
     acc = p.acc.copy()
     if sim.has_damping:
         acc[: p.n_owned] += sim.accd[: p.n_owned]
@@ -64,8 +65,8 @@ def net_force(sim, acc):
 @pytest.mark.parametrize("corr", ["none", "all"])
 def test_wall_forces_are_the_reaction_of_the_grains_momentum(corr):
     # mid-collapse: sum_i m_i (a_i - g) over the grains = - (sum of the walls' forces), since
-    # the grain-grain pair terms cancel (action equals reaction) and the body forces of
-    # the schema default (D27) are the walls'
+    # the grain-grain pair terms cancel (action equals reaction) and the contact law of
+    # the schema default (D27, D30) is the walls'
     cfg, sim = make(f'sph.gradient_correction="{corr}"')
     for _ in range(300):
         sim.step()
@@ -79,22 +80,22 @@ def test_wall_forces_are_the_reaction_of_the_grains_momentum(corr):
 
 
 def test_the_floor_force_holds_the_friction_and_damping_of_a_lone_grain():
-    # one grain sliding on the floor in +x, braked by D27 (mu_c = 0.4) and damped by D21,
+    # one grain sliding on the floor in +x, braked by D27 (mu_c = 0.4) and damped by D30,
     # hopping over the floor's particles: at every record the floor's force is the
     # reaction of all that brakes the grain, and while the floor pushes it, the friction
     # drags the floor along the grain's sliding u_t by mu_c |f| (f the push per unit mass)
-    mu = 0.4
+    # and the dashpot along its approach u_n n at the rate zeta_c Cs / d
+    mu, zeta = 0.4, 0.5
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.floor_length=0.5",
-                      "scene.wall_damping=0.23", f"scene.contact_friction={mu}",
-                      "scene.contact_damping=0.0"])
+                      f"contact.friction={mu}", f"contact.damping={zeta}"])
     sim = lone_grain(cfg, (0.05, 0.6 * cfg.sph.d), (1.0, 0.0))
     diag = Diagnostics(sim)
     p = sim.parts
     pair = np.zeros((p.capacity, 2))
     g = np.array([sim.momentum.grav_x, sim.momentum.grav])
     touching = 0
-    for _ in range(60):
-        for _ in range(25):
+    for _ in range(300):
+        for _ in range(5):
             sim.step()
         floor = diag.record()["force/floor"]
         np.testing.assert_allclose(net_force(sim, grain_accelerations(sim)), -floor, rtol=0,
@@ -107,12 +108,14 @@ def test_the_floor_force_holds_the_friction_and_damping_of_a_lone_grain():
             continue
         touching += 1
         n = f / np.hypot(*f)
-        ut = p.v[i] - (p.v[i] @ n) * n
+        un = p.v[i] @ n
+        ut = p.v[i] - un * n
         drag = floor + p.m[i] * f                      # the floor's force less the pair part
-        damping = [0.0, p.m[i] * min(0.23 * cfg.sph.cs / cfg.sph.d, 0.5 / sim.dt) * p.v[i, 1]]
-        expect = mu * p.m[i] * np.hypot(*f) * ut / np.hypot(*ut) + damping
+        damping = p.m[i] * min(zeta * cfg.sph.cs / cfg.sph.d, 1.0 / sim.dt) * un * n
+        slide = min(mu * np.hypot(*f), np.hypot(*ut) / sim.dt)
+        expect = slide * p.m[i] * ut / np.hypot(*ut) + damping
         np.testing.assert_allclose(drag, expect, rtol=1e-9, atol=1e-15)
-        assert drag[0] > 0.0
+        assert (drag - damping)[0] > 0.0               # the friction drags the floor along
     assert touching >= 10
 
 
@@ -120,7 +123,7 @@ def test_the_floor_force_holds_the_contact_damping_of_a_lone_grain():
     # one grain dropped on the floor at 1 m/s, damped by D30 as it lands: at every step the
     # floor's force is the reaction of all that the floor does to the grain, the damping
     # (applied beside the acceleration, to both Verlet levels) included
-    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.contact_damping=0.5"])
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "contact.damping=0.5"])
     sim = lone_grain(cfg, (0.05, 1.5 * cfg.sph.d), (0.0, -1.0))
     diag = Diagnostics(sim)
     damped = 0
@@ -129,7 +132,7 @@ def test_the_floor_force_holds_the_contact_damping_of_a_lone_grain():
         floor = diag.record()["force/floor"]
         np.testing.assert_allclose(net_force(sim, grain_accelerations(sim)), -floor, rtol=0,
                                    atol=1e-12)
-        damped += sim.physics.body_forces[0].damped
+        damped += sim.physics.body_forces[0].count
     assert damped >= 10
 
 

@@ -108,8 +108,8 @@ def _stepped_alike(extra, probe):
 @pytest.mark.mpi(min_size=2)
 def test_friction_of_grains_with_few_neighbours_is_decomposition_independent():
     # D28 reads the neighbours' velocities, ghosts' among them, in list order
-    braked, _ = _stepped_alike(["scene.contact_friction_neighbours=3"],
-                               lambda ser: _force(ser, "contact friction").braked)
+    braked, _ = _stepped_alike(["contact.friction_neighbours=3", "contact.damping=0.0"],
+                               lambda ser: _force(ser, "contact").count)
     assert braked > 0
 
 
@@ -120,11 +120,11 @@ def _force(sim, name):
 
 @pytest.mark.mpi(min_size=2)
 def test_the_contact_damping_is_decomposition_independent():
-    # D30 reads the neighbours' velocities, ghosts' among them, in list order, and writes to
-    # the damping array that D29 shares
-    damped, _ = _stepped_alike(["scene.contact_damping=0.5", "sph.nonaffine_visc=0.05",
-                                "scene.contact_damping_neighbours=2"],
-                               lambda ser: _force(ser, "contact damping").damped)
+    # D30 reads the neighbours' velocities, ghosts' among them, in list order, and adds to
+    # the damping array that D29 writes
+    damped, _ = _stepped_alike(["contact.damping=0.5", "sph.nonaffine_visc=0.05",
+                                "contact.damping_neighbours=2"],
+                               lambda ser: _force(ser, "contact").count)
     assert damped > 0
 
 

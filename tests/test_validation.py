@@ -28,7 +28,7 @@ EXPECT = os.path.join(ROOT, "tests", "data", "bui2008_small.json")
 # schema the Coulomb friction and the inelastic contact of lone grains, D27 and D30, which
 # the expectation predates)
 ARGS = ["--set", "sph.d=5e-3", "--set", "output.snapshot_every_tb=6.0",
-        "--set", "scene.contact_friction=0.0", "--set", "scene.contact_damping=0.0",
+        "--set", "contact.friction=0.0", "--set", "contact.damping=0.0",
         *(a for o in validate_bui.MODELS["drucker_prager"] for a in ("--set", o))]
 
 

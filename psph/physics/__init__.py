@@ -8,8 +8,8 @@ Adding a stress model is one new module here and one line in :data:`STRESS_MODEL
 from __future__ import annotations
 
 from ..keys import Key
-from . import density, drucker_prager, hypoplastic, kernel, maxwell, mu_i, side_walls, wall_faces
-from . import contact_damping, contact_friction, wall_damping, wall_stress, wall_velocity
+from . import contact, density, drucker_prager, hypoplastic, kernel, maxwell, mu_i, side_walls
+from . import wall_faces, wall_stress, wall_velocity
 from .component import Component, StressModel
 
 #: material.model -> the stress-model components of that name; the first whose ``accepts``
@@ -28,12 +28,19 @@ WALL_STRESSES = {"mirror": wall_stress.Mirror, "pressure": wall_stress.PressureO
 #: scene.wall_velocity -> the boundary particles' velocity in the shear terms.
 WALL_VELOCITIES = {"rest": wall_velocity.Rest, "no_slip": wall_velocity.NoSlip}
 
-#: Body forces, each built when its ``accepts`` holds, applied after the momentum equation.
-#: The contact damping (D30) reads the pair terms' push before the others add to ``acc``
-#: (it writes to the integrator's damping array), then the friction (D27) reads the same.
-BODY_FORCES: tuple[type[Component], ...] = (
-    contact_damping.ContactDamping, contact_friction.ContactFriction, side_walls.SideWalls,
-    wall_damping.WallDamping)
+#: Body forces, each built when its ``accepts`` holds, their passes after the momentum
+#: equation's in this order (each declares what it reads: the scheme refuses an order in
+#: which one reads the pair terms' push after another has added to the acceleration).
+BODY_FORCES: tuple[type[Component], ...] = (contact.Contact, side_walls.SideWalls)
+
+#: "section.key" -> its new name, for keys that have moved (accepted with a warning)
+RENAMED: dict[str, str] = dict(contact.RENAMED)
+
+#: "section.key" -> why it is gone, for keys that have been removed (refused)
+REMOVED: dict[str, str] = {
+    "scene.wall_damping": "the inelastic wall contact (D21) was removed: contact.damping (D30) "
+                          "damps a grain's landing on a wall along the walls' push",
+}
 
 #: Components every run has.
 ALWAYS: tuple[type[Component], ...] = (kernel.CombinedKernel, wall_faces.WallFaces)

@@ -1,6 +1,7 @@
 """What a physics component declares: its name, its configuration keys and their checks, the
 keys it reads, the per-particle fields it needs, its parameters as one numba-friendly record,
-its wave speed for the time step, and its passes (docs/architecture.md)."""
+its wave speed for the time step, and its declared passes of the step (psph.pipeline;
+docs/architecture.md)."""
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -30,15 +31,13 @@ class Component:
     fields : tuple of str
         Per-particle fields it needs beyond :data:`psph.fields.CORE`.
     wall_reaction : callable or None
-        For a body force that the walls exert (D21, D27): ``wall_reaction(sim, push, push_c,
-        wall, out, c)`` adds its reaction on one wall to ``out[c:c+2]``, for the walls'
-        force diagnostics (:meth:`psph.diagnostics.Diagnostics.measure`); ``push`` and
-        ``push_c`` are the owned particles' accelerations by every boundary particle and by
-        that wall's alone (each plus g), ``wall`` its number (:func:`psph.diagnostics.wall_of`;
-        -1 a named boundary).  None for the others.
-    damping : bool
-        A body force that writes a damping to the integrator's ``accd`` (applied to both
-        Verlet levels, :func:`psph.integrator.verlet`; D30) rather than to ``acc``.
+        For a body force that the walls exert (the contact law, D27/D30):
+        ``wall_reaction(sim, push, push_c, wall, out, c)`` adds its reaction on one wall to
+        ``out[c:c+2]``, for the walls' force diagnostics
+        (:meth:`psph.diagnostics.Diagnostics.measure`); ``push`` and ``push_c`` are the
+        owned particles' accelerations by every boundary particle and by that wall's alone
+        (each plus g), ``wall`` its number (:func:`psph.diagnostics.wall_of`; -1 a named
+        boundary).  None for the others.
 
     Parameters
     ----------
@@ -52,7 +51,6 @@ class Component:
     switch: tuple[str, ...] = ()
     fields: tuple[str, ...] = ()
     wall_reaction = None
-    damping = False
 
     def __init__(self, cfg):
         self.cfg = cfg
