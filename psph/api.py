@@ -202,7 +202,6 @@ def run(scene=None, set=None, output=None, *, overwrite: bool = False,
     """
     from .decomposition import Distributor
     from .driver import run as drive
-    from .io import OutputExists, check_writable
 
     path, data, sets = _layers(scene, set)
     cfg = load(path, sets, data=data)
@@ -213,21 +212,7 @@ def run(scene=None, set=None, output=None, *, overwrite: bool = False,
     err = check_ranks(cfg, dist.size)
     if err:
         raise ConfigError(err)
-    tmp = None
-    if output is None:
-        tmp = tempfile.TemporaryDirectory(prefix="psph-") if dist.rank == 0 else None
-        output = dist.bcast(os.path.join(tmp.name, "run.h5") if tmp else None)
-    else:
-        output = os.fspath(output)
-        msg = None
-        if dist.rank == 0:
-            try:
-                check_writable(output, overwrite)
-            except OutputExists as exc:
-                msg = str(exc)
-        msg = dist.bcast(msg)
-        if msg:
-            raise OutputExists(msg)
+    output, tmp = _output_file(output, overwrite, dist)
     observers = ((every, lambda sim: observe(View(sim))),) if observe else ()
     summary = drive(cfg, dist, output, quiet=not progress, report=progress,
                     observers=observers)
@@ -236,6 +221,28 @@ def run(scene=None, set=None, output=None, *, overwrite: bool = False,
         from .io import WriteFailed
         raise WriteFailed(summary["write_error"])
     return Result(cfg, output, summary, tmp, dist.rank)
+
+
+def _output_file(output, overwrite: bool, dist):
+    """(the run file's path, the temporary folder that holds it or None): ``output``, checked
+    on rank 0 (:class:`psph.io.OutputExists` on every rank where it may not be written), or a
+    file in a new temporary folder."""
+    from .io import OutputExists, check_writable
+
+    if output is None:
+        tmp = tempfile.TemporaryDirectory(prefix="psph-") if dist.rank == 0 else None
+        return dist.bcast(os.path.join(tmp.name, "run.h5") if tmp else None), tmp
+    output = os.fspath(output)
+    msg = None
+    if dist.rank == 0:
+        try:
+            check_writable(output, overwrite)
+        except OutputExists as exc:
+            msg = str(exc)
+    msg = dist.bcast(msg)
+    if msg:
+        raise OutputExists(msg)
+    return output, None
 
 
 def scene_dict(path: str) -> dict:

@@ -109,6 +109,30 @@ def main(argv: list[str] | None = None) -> int:
             print(f"psph: error: {missing_equals(bad)}", file=sys.stderr)
         return 2
     args = build_parser().parse_args(argv)
+    loaded = load_input(args, lead)
+    if isinstance(loaded, int):
+        return loaded
+    cfg, snap, walltime_s = loaded
+    from .decomposition import Distributor, install_abort_hook
+
+    dist = Distributor()
+    install_abort_hook(dist)
+    path, append = output_path(args, cfg, dist)
+    if path is None:
+        return 2
+    announce(args, cfg, snap, dist, path, append)
+    from .driver import run
+
+    summary = run(cfg, dist, path, quiet=args.quiet, restart=snap, append=append,
+                  walltime_s=walltime_s)
+    return exit_status(summary)
+
+
+def load_input(args, lead: bool):
+    """The configuration (and the snapshot to restart from, and the wall-time limit) that
+    the arguments ask for: (cfg, snap or None, seconds or None); or the exit status 2 after
+    one error line (on the lead rank: every rank parses the same input and fails the same
+    way, so no rank is left waiting).  Warnings for the keys go out here too."""
     import tomllib
 
     from .config import ConfigError, load, unused_keys
@@ -133,23 +157,24 @@ def main(argv: list[str] | None = None) -> int:
                 raise ConfigError("--snapshot goes with --restart")
             cfg = load(args.scene, args.overrides, data=None if args.scene else DEFAULT_SCENE)
     except (ConfigError, OutputExists, OSError) as exc:
-        # every rank parses the same input and fails the same way: no rank is left waiting
         if lead:
             print(f"psph: error: {exc}", file=sys.stderr)
         return 2
     if lead:
         for line in unused_keys(cfg):
             print(line, file=sys.stderr, flush=True)
+    return cfg, snap, walltime_s
+
+
+def output_path(args, cfg, dist):
+    """(the run file's path, whether the run appends to it), agreed by every rank; (None,
+    False) after one error line (an existing file, too many ranks for the scene)."""
+    from .io import OutputExists, check_writable
+
     append = bool(args.restart) and not args.output
     path = args.restart if append else (args.output or cfg.output.path)
     auto_name = (not args.output and "output.path" not in cfg.explicit and not args.overwrite
                  and not append)
-
-    from .decomposition import Distributor, install_abort_hook
-    from .io import check_writable
-
-    dist = Distributor()
-    install_abort_hook(dist)
     err = None
     if dist.rank == 0:
         try:
@@ -166,22 +191,28 @@ def main(argv: list[str] | None = None) -> int:
     if err:
         if dist.rank == 0:
             print(f"psph: error: {err}", file=sys.stderr)
-        return 2
-    if dist.rank == 0 and snap is not None and not args.quiet:
+        return None, False
+    return path, append
+
+
+def announce(args, cfg, snap, dist, path: str, append: bool) -> None:
+    """The line that says what runs: a restart, or the built-in scene."""
+    if dist.rank != 0 or args.quiet:
+        return
+    if snap is not None:
         print(f"psph: restarting from {args.restart} snapshot {snap['name']} "
               f"(t_b = {snap['attrs']['tb']:.4g}, step {snap['attrs']['step']})"
               + (f" into {path}" if not append else ""), flush=True)
-    elif dist.rank == 0 and not args.scene and not args.quiet:
+    elif not args.scene:
         from .physics import model_class
         print(f"psph: no scene given: running the built-in default (the paper's column at "
               f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, stress model "
               f"{model_class(cfg).name}, about a minute and a half on one core); "
               f"run/paper_column.toml has the paper's full settings", flush=True)
 
-    from .driver import run
 
-    summary = run(cfg, dist, path, quiet=args.quiet, restart=snap, append=append,
-                  walltime_s=walltime_s)
+def exit_status(summary: dict) -> int:
+    """The exit status of a finished run: a write failure, a guard, a stop request, or 0."""
     if summary.get("write_error"):
         return WRITE_STATUS
     if summary["guard"]:

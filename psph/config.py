@@ -10,7 +10,7 @@ import math
 import os
 import tomllib
 
-from . import derived, geometry, guards, physics
+from . import derived, domain, geometry, guards, physics
 from typing import Any
 
 
@@ -236,21 +236,14 @@ class Config:
 
     @property
     def period(self) -> float:
-        """Period of a periodic x (``scene.periodic_x``), m: L0 rounded to whole d."""
-        return max(1, round(self.scene.length / self.sph.d)) * self.sph.d
+        """Period of a periodic x (``scene.periodic_x``), m (:func:`psph.domain.period`)."""
+        return domain.period(self.scene.length, self.sph.d)
 
     @property
     def floor_length(self) -> float:
-        """Floor length, m (the automatic choice when the key is 0)."""
-        if self.scene.periodic_x:
-            return self.period
-        fl = self.scene.floor_length
-        if fl > 0:
-            return fl
-        # Lube's large-a runout plus a margin; 1 + 3a keeps the plane-strain runouts of tall
-        # columns (up to 20 L0 at a = 8, docs/validation.md) on the floor
-        a = self.scene.height / self.scene.length
-        return self.scene.length * max(2.0 + 3.0 * a ** (2.0 / 3.0), 1.0 + 3.0 * a)
+        """Floor length, m (:func:`psph.domain.floor_length`: the automatic choice when the
+        key is 0)."""
+        return domain.floor_length(self.scene, self.sph.d)
 
 
 class _Section:
@@ -365,6 +358,32 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
         One line naming the file (or ``--set``), the key and the value.
     """
     values = {s: {k: spec.default for k, spec in keys.items()} for s, keys in SCHEMA.items()}
+    layers = _layers(path, overrides, data)
+    explicit = set()
+    #: one warning line per renamed or removed key given (psph.physics.RENAMED, REMOVED)
+    moved: list[str] = []
+    tables = {"boundary": (), "body": ()}
+    for source, layer in layers:
+        for sec, keys in layer.items():
+            if sec in tables:
+                tables[sec] = _tables(source, sec, keys)
+                continue
+            _apply(source, sec, keys, values, explicit, moved)
+    if values["sph"]["gradient_correction"] == "auto":
+        # resolved here, so that the run file records the choice made
+        values["sph"]["gradient_correction"] = \
+            "none" if values["material"]["model"] == "hypoplastic" else "strain"
+    bounds = [geometry.parse(src, k, t) for src, k, t in tables["boundary"]]
+    bodies = [geometry.parse_body(src, k, t) for src, k, t in tables["body"]]
+    cfg = Config(values, explicit, bounds, bodies)
+    cfg.moved = tuple(moved)
+    _check_consistency(cfg, path or ("--set" if overrides else "defaults"))
+    return cfg
+
+
+def _layers(path, overrides, data) -> list:
+    """(source, {section: {key: value}}) of the scene file, the data and each override, in
+    the order they apply."""
     layers = []
     if path is not None:
         try:
@@ -387,50 +406,41 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
     for text in overrides:
         sec, key, value = _parse_override(text)
         layers.append(("--set", {sec: {key: value}}))
-    explicit = set()
-    #: one warning line per renamed or removed key given (psph.physics.RENAMED, REMOVED)
-    moved: list[str] = []
-    tables = {"boundary": (), "body": ()}
-    for source, layer in layers:
-        for sec, keys in layer.items():
-            if sec in tables:
-                # the named boundaries and the bodies (psph.geometry): a later layer's list
-                # replaces an earlier one's
-                if source == "--set":
-                    raise ConfigError(f"--set: {sec} tables are [[{sec}]] tables of the scene "
-                                      f"file, not overrides")
-                if not isinstance(keys, list):
-                    raise ConfigError(f"{source}: {sec} = {keys!r}: expected [[{sec}]] tables")
-                tables[sec] = [(source, k, t) for k, t in enumerate(keys)]
-                continue
-            if sec not in SCHEMA:
-                raise ConfigError(f"{source}: unknown section [{sec}]"
-                                  f"{did_you_mean(sec, [*SCHEMA, *tables])} "
-                                  f"(known: {', '.join(SCHEMA)})")
-            if not isinstance(keys, dict):
-                raise ConfigError(f"{source}: {sec} = {keys!r}: expected a [{sec}] table")
-            for key, value in keys.items():
-                name = _current_name(source, sec, key, value, moved)
-                if name is None:
-                    continue
-                ksec, key = name.split(".", 1)
-                if key not in SCHEMA[ksec]:
-                    raise ConfigError(f"{source}: unknown key {sec}.{key} = {value!r}"
-                                      f"{did_you_mean(key, SCHEMA[sec], sec)} "
-                                      f"(known: {', '.join(SCHEMA[sec])})")
-                values[ksec][key] = _coerce(source, ksec, key, SCHEMA[ksec][key], value)
-                if source != "data":
-                    explicit.add(name)
-    if values["sph"]["gradient_correction"] == "auto":
-        # resolved here, so that the run file records the choice made
-        values["sph"]["gradient_correction"] = \
-            "none" if values["material"]["model"] == "hypoplastic" else "strain"
-    bounds = [geometry.parse(src, k, t) for src, k, t in tables["boundary"]]
-    bodies = [geometry.parse_body(src, k, t) for src, k, t in tables["body"]]
-    cfg = Config(values, explicit, bounds, bodies)
-    cfg.moved = tuple(moved)
-    _check_consistency(cfg, path or ("--set" if overrides else "defaults"))
-    return cfg
+    return layers
+
+
+def _tables(source: str, sec: str, keys) -> list:
+    """The ``[[boundary]]`` or ``[[body]]`` tables of one layer, as (source, index, table)
+    (psph.geometry): a later layer's list replaces an earlier one's."""
+    if source == "--set":
+        raise ConfigError(f"--set: {sec} tables are [[{sec}]] tables of the scene "
+                          f"file, not overrides")
+    if not isinstance(keys, list):
+        raise ConfigError(f"{source}: {sec} = {keys!r}: expected [[{sec}]] tables")
+    return [(source, k, t) for k, t in enumerate(keys)]
+
+
+def _apply(source: str, sec: str, keys, values: dict, explicit: set, moved: list) -> None:
+    """Apply one section of a layer to ``values``, each key checked and coerced; note the
+    keys a user gave in ``explicit`` and the renamed ones in ``moved``."""
+    if sec not in SCHEMA:
+        raise ConfigError(f"{source}: unknown section [{sec}]"
+                          f"{did_you_mean(sec, [*SCHEMA, 'boundary', 'body'])} "
+                          f"(known: {', '.join(SCHEMA)})")
+    if not isinstance(keys, dict):
+        raise ConfigError(f"{source}: {sec} = {keys!r}: expected a [{sec}] table")
+    for key, value in keys.items():
+        name = _current_name(source, sec, key, value, moved)
+        if name is None:
+            continue
+        ksec, key = name.split(".", 1)
+        if key not in SCHEMA[ksec]:
+            raise ConfigError(f"{source}: unknown key {sec}.{key} = {value!r}"
+                              f"{did_you_mean(key, SCHEMA[sec], sec)} "
+                              f"(known: {', '.join(SCHEMA[sec])})")
+        values[ksec][key] = _coerce(source, ksec, key, SCHEMA[ksec][key], value)
+        if source != "data":
+            explicit.add(name)
 
 
 def _current_name(source: str, sec: str, key: str, value, moved: list) -> str | None:
@@ -482,14 +492,7 @@ def _check_consistency(cfg: Config, source: str) -> None:
                           f"{cfg.h / d - 0.5:.3g} d): use at least {need}")
     for comp in physics.chosen(cfg):
         comp.check(cfg, source)
-    n = particle_count(cfg)
-    need = n * BYTES_PER_PARTICLE
-    have = cfg.parallel.memory_gb * 1e9 or host_memory()
-    if need > have:
-        raise ConfigError(f"{source}: sph.d = {d!r}: about {n:.3g} particles would need about "
-                          f"{need / 1e9:.3g} GB of memory, more than the {have / 1e9:.3g} GB "
-                          f"{'of parallel.memory_gb' if cfg.parallel.memory_gb else 'of this machine'}"
-                          f" (a coarser sph.d, or parallel.memory_gb for a cluster job)")
+    _check_memory(cfg, source)
     # the geometry's particles are laid only once the memory check has passed
     _check_boundaries(cfg, source)
     if not sc.column and not cfg.bodies:
@@ -505,6 +508,11 @@ def _check_consistency(cfg: Config, source: str) -> None:
     msg = check_geometry(cfg)
     if msg:
         raise ConfigError(f"{source}: {msg}")
+    _check_body_materials(cfg, source)
+
+
+def _check_body_materials(cfg: Config, source: str) -> None:
+    """A body's own material: with mu(I) only, mu_2 above its mu_s."""
     for b in cfg.bodies:
         if not b.material:
             continue
@@ -516,6 +524,19 @@ def _check_consistency(cfg: Config, source: str) -> None:
         if own["mu_2"] <= own["mu_s"]:
             raise ConfigError(f"{where}.mu_2 = {own['mu_2']!r}: must exceed its mu_s = "
                               f"{own['mu_s']!r} (mu(I) rises with I)")
+
+
+def _check_memory(cfg: Config, source: str) -> None:
+    """The particles the scene would lay fit the job's memory (before any is laid)."""
+    n = particle_count(cfg)
+    need = n * BYTES_PER_PARTICLE
+    have = cfg.parallel.memory_gb * 1e9 or host_memory()
+    if need > have:
+        raise ConfigError(f"{source}: sph.d = {cfg.sph.d!r}: about {n:.3g} particles would "
+                          f"need about {need / 1e9:.3g} GB of memory, more than the "
+                          f"{have / 1e9:.3g} GB "
+                          f"{'of parallel.memory_gb' if cfg.parallel.memory_gb else 'of this machine'}"
+                          f" (a coarser sph.d, or parallel.memory_gb for a cluster job)")
 
 
 def _check_boundaries(cfg: Config, source: str) -> None:

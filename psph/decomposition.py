@@ -294,8 +294,25 @@ class Distributor:
         parts.reserve(total)
         # the storage does not grow again before the next build: the views stay valid
         self._ghost_views = field_views(parts, parts.ghost_layout)
-        build_views = field_views(parts, parts.build_layout)
         starts = (no, no + nrecv[0])
+        self._exchange_ghosts(parts, sidx, nrecv, starts)
+        parts.n = total
+        self._send_idx = sidx
+        gw = parts.ghost_width
+        self._send_buf = (np.empty((nsend[0], gw)), np.empty((nsend[1], gw)))
+        self._recv_buf = (np.empty((nrecv[0], gw)), np.empty((nrecv[1], gw)))
+        self._recv_start = starts
+        # positions (and the periodic images' shift) come with the first refresh
+        self.refresh_halo(parts)
+        # new ghosts start their displacement count where they are
+        parts.xref[no:total] = parts.x[no:total]
+
+    def _exchange_ghosts(self, parts: Particles, sidx, nrecv, starts) -> None:
+        """Send the owned particles ``sidx`` (to the left, to the right) with their ids,
+        kinds and build-time fields, and receive the neighbours' into the slots from
+        ``starts`` (from the right, from the left: ``nrecv`` of each)."""
+        MPI = self.MPI
+        build_views = field_views(parts, parts.build_layout)
         reqs = []
         keep = []
         rfl = [None, None]
@@ -319,16 +336,6 @@ class Distributor:
         MPI.Request.Waitall(reqs)
         for blk in (0, 1):
             unpack_fields(build_views, starts[blk], rfl[blk])
-        parts.n = total
-        self._send_idx = sidx
-        gw = parts.ghost_width
-        self._send_buf = (np.empty((nsend[0], gw)), np.empty((nsend[1], gw)))
-        self._recv_buf = (np.empty((nrecv[0], gw)), np.empty((nrecv[1], gw)))
-        self._recv_start = starts
-        # positions (and the periodic images' shift) come with the first refresh
-        self.refresh_halo(parts)
-        # new ghosts start their displacement count where they are
-        parts.xref[no:total] = parts.x[no:total]
 
     def refresh_halo(self, parts: Particles) -> None:
         """Copy the per-step ghost fields of the owners (x, v, rho and those the physics asks

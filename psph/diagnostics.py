@@ -57,8 +57,8 @@ def layout(cfg) -> dict[str, tuple[str, str, int]]:
         if w in cfg.scene.walls:
             out[f"force/{w}"] = ("N/m", f"force per unit width (x, y) that the granular "
                                  f"material exerts on the {w}: the momentum equation's pair "
-                                 f"forces and the reaction of the walls' body forces (the "
-                                 f"friction of lone grains, D27; the wall damping, D21)", 2)
+                                 f"forces and the reaction of the lone grains' contact law "
+                                 f"(D27, D30)", 2)
     for b in cfg.boundaries:
         out[f"force/{b.name}"] = ("N/m", f"force per unit width (x, y) that the granular "
                                   f"material exerts on the boundary {b.name!r} ({b.shape}): "

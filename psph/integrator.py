@@ -42,51 +42,18 @@ PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "inte
           "halo", "migrate", "diagnostics", "output")
 
 
-@nb.njit(cache=True, inline="always")
-def keep_inside(i, x, v, vp, faces):
-    """Keep particle ``i`` inside the wall faces (D19, psph.physics.wall_faces): mirrored
-    back inside, its velocity into the wall removed (both levels); returns the corrections
-    made.  Inlined into :func:`verlet`'s loop: a call per particle costs 10x the loop."""
-    hits = 0
-    if x[i, 1] < 0.0 and faces[0] <= x[i, 0] <= faces[1]:
-        x[i, 1] = -x[i, 1]
-        v[i, 1] = max(v[i, 1], 0.0)
-        vp[i, 1] = max(vp[i, 1], 0.0)
-        hits += 1
-    if x[i, 1] < faces[4]:
-        if x[i, 0] < faces[2]:
-            x[i, 0] = 2.0 * faces[2] - x[i, 0]
-            v[i, 0] = max(v[i, 0], 0.0)
-            vp[i, 0] = max(vp[i, 0], 0.0)
-            hits += 1
-        elif x[i, 0] > faces[3]:
-            x[i, 0] = 2.0 * faces[3] - x[i, 0]
-            v[i, 0] = min(v[i, 0], 0.0)
-            vp[i, 0] = min(vp[i, 0], 0.0)
-            hits += 1
-    return hits
-
-
 @nb.njit(cache=True)
 def verlet(n_owned, a, accd, damp, dt, first_order, faces, y_out):
-    """Advance owned granular particles one step; return (max |v|, max |x - xref|, wall
-    corrections).  ``a`` is the particles' record (:class:`psph.particles.Arrays`: reads
-    kind, acc, xref; updates x, v, vp).
+    """Advance the owned granular particles of the record ``a`` one step (docs/model.md,
+    "Time stepping"); return (max |v|, max |x - xref|, wall corrections).
 
-    Verlet (Monaghan 2005): x^{n+1} = x^n + dt v^n + dt^2/2 a^n and
-    v^{n+1} = v^{n-1} + 2 dt a^n, or v^{n+1} = v^n + dt a^n on a first-order step.  With
-    ``damp``, the damping ``accd`` (D29, D30) is added as a forward-Euler step to both levels:
-    x^{n+1} gains dt^2/2 a_d^n, v^{n+1} gains dt a_d^n, and the level kept, v^n, too (so
-    the mean of the two levels is damped at 1 - lambda dt while their difference, the
-    leapfrog's parasitic mode, is left alone: a damping force in the two-step leapfrog
-    itself would grow that mode by 1 + lambda dt a step).  Each
-    particle is then kept inside the wall ``faces`` (D19, the array of
-    :meth:`psph.physics.wall_faces.WallFaces.params`: floor x-range, left and right faces,
-    the walls' top): a granular particle beyond one is mirrored back to the same depth
-    inside and loses its velocity into the wall (both Verlet levels).  Each correction is
-    counted.  A grain that ends below ``y_out`` (an open domain's level; -inf in a closed
-    one) makes the displacement infinite, so that every rank rebuilds, and removes it, after
-    this very step: when grains leave does not depend on when the lists were last built.
+    x^{n+1} = x^n + dt v^n + dt^2/2 a^n, v^{n+1} = v^{n-1} + 2 dt a^n (Monaghan 2005), or
+    v^n + dt a^n on a first-order step.  With ``damp``, ``accd`` (D29, the contact law) is a
+    forward-Euler step on both levels, v^n included, so that the leapfrog's parasitic mode
+    is left alone.  Each grain is then kept inside the wall ``faces`` (D19: floor x-range,
+    left and right faces, the walls' top), mirrored back with its velocity into the wall
+    removed.  A grain below ``y_out`` (an open domain's level) makes the displacement
+    infinite: every rank rebuilds, and removes it, after this very step.
     """
     kind, x, v, vp, acc, xref = a.kind, a.x, a.v, a.vp, a.acc, a.xref
     vmax2 = 0.0
@@ -105,7 +72,25 @@ def verlet(n_owned, a, accd, damp, dt, first_order, faces, y_out):
             vp[i, c] = v[i, c] + dt * ad
             v[i, c] = vn
             x[i, c] = xn
-        hits += keep_inside(i, x, v, vp, faces)
+        # the wall faces (D19, psph.physics.wall_faces): mirrored back inside, velocity
+        # into the wall removed; written out here: a call per particle, even inlined,
+        # costs 10x this loop (docs/architecture.md)
+        if x[i, 1] < 0.0 and faces[0] <= x[i, 0] <= faces[1]:
+            x[i, 1] = -x[i, 1]
+            v[i, 1] = max(v[i, 1], 0.0)
+            vp[i, 1] = max(vp[i, 1], 0.0)
+            hits += 1
+        if x[i, 1] < faces[4]:
+            if x[i, 0] < faces[2]:
+                x[i, 0] = 2.0 * faces[2] - x[i, 0]
+                v[i, 0] = max(v[i, 0], 0.0)
+                vp[i, 0] = max(vp[i, 0], 0.0)
+                hits += 1
+            elif x[i, 0] > faces[3]:
+                x[i, 0] = 2.0 * faces[3] - x[i, 0]
+                v[i, 0] = min(v[i, 0], 0.0)
+                vp[i, 0] = min(vp[i, 0], 0.0)
+                hits += 1
         sp2 = v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1]
         if sp2 > vmax2:
             vmax2 = sp2
@@ -133,6 +118,23 @@ def verlet_pass(walls: np.ndarray, y_leave: float, damping: bool) -> Pass:
     return Pass("Verlet", "integrate", ("x", "v", "vp", "xref", "acc", "dt")
                 + (("accd",) if damping else ()), ("x", "v", "vp"), run,
                 "x, v by the two-level Verlet scheme; the wall faces (D19)", "integrate")
+
+
+def momentum_record(cfg: Config) -> ops.Momentum:
+    """The momentum equation's constants (:class:`psph.operators.Momentum`) of ``cfg``."""
+    sph = cfg.sph
+    return ops.Momentum(cfg.h, sph.gradient_correction == "all", sph.alpha_visc, sph.cs,
+                        sph.eps_visc, cfg.gravity[1], cfg.gravity[0],
+                        4.0 * sph.nonaffine_visc * sph.cs * cfg.h)
+
+
+def step_scheme(cfg: Config, physics: Physics | None = None):
+    """The step of ``cfg`` as its checked pipeline of passes (:func:`psph.schemes.paper`),
+    with the components ``physics`` (built from ``cfg`` when not given)."""
+    ph = Physics(cfg) if physics is None else physics
+    y_leave = outside_level(cfg) if cfg.scene.outflow else -np.inf
+    return schemes.paper(cfg, ph, momentum_record(cfg),
+                         lambda damping: verlet_pass(ph.faces.prm, y_leave, damping))
 
 
 def outflow(parts: Particles, y_out: float) -> int:
@@ -196,9 +198,7 @@ class Simulation:
         sph = cfg.sph
         self.h = cfg.h
         self.corr_strain = sph.gradient_correction in ("strain", "all")
-        self.momentum = ops.Momentum(self.h, sph.gradient_correction == "all", sph.alpha_visc,
-                                     sph.cs, sph.eps_visc, cfg.gravity[1], cfg.gravity[0],
-                                     4.0 * sph.nonaffine_visc * sph.cs * self.h)
+        self.momentum = momentum_record(cfg)
         self.skin = sph.skin_over_d * sph.d
         # ghosts must carry correct positions out to 3h from the strip (density of the
         # neighbours' neighbours), plus the skin the lists tolerate
@@ -225,9 +225,7 @@ class Simulation:
         #: the gates among them (remove_tb > 0): (t_b, first id, end id)
         self.gates = [(tb, lo, hi) for _, lo, hi, tb in self.named if tb > 0]
         #: the step as a checked pipeline of declared passes (psph.schemes)
-        self.scheme = schemes.paper(cfg, ph, self.momentum,
-                                    lambda damping: verlet_pass(self.walls, self.y_leave,
-                                                                damping))
+        self.scheme = step_scheme(cfg, ph)
         #: whether any pass writes a damping (else ``accd`` is never read)
         self.has_damping = "accd" in schemes.written(self.scheme.passes)
         self.vmax = 0.0

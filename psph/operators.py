@@ -366,109 +366,78 @@ def acceleration(n_owned, a, nl, mp, acc, accd=None):
              np.zeros((n_owned, 4)), acc, accd, False)
 
 
-@nb.njit(cache=True, inline="always")
-def momentum_row(i, a, nl, mc, sums, accd, once):
-    """The terms of row ``i`` of :func:`momentum`, from entry ``nl.start[i]`` on, with the
-    constants ``mc`` = (corr, e_r h^2, a_mu Cs h, 4 nu); with ``once`` each term is passed on
-    to j's partial sums.  Returns (stress x, stress y, viscous x, viscous y) summed from
-    i's partial sums on, and the non-affine damping (x, y)."""
+@nb.njit(cache=True)
+def momentum(n, n_owned, a, nl, mp, sums, acc, accd, once=True):
+    """:func:`acceleration` with each pair visited once, from the records ``a`` and ``nl``,
+    into ``acc`` (D29's viscosity into ``accd``).  Rows in ``nl.order`` (ascending id), each
+    from ``nl.start[i]`` (its first higher id) on; a pair's terms (:func:`pair_force`) are
+    passed to j, with the opposite sign and i's S and m, through ``sums`` (n, 4; ``accd``
+    for D29), so each particle gets its terms in ascending neighbour id: its full row's bits
+    on any decomposition.  With ``once`` False: whole rows, nothing passed on."""
     x, v, m, rho, vol, p, s, kind, minv, grad = (a.x, a.v, a.m, a.rho, a.vol, a.p, a.s, a.kind,
                                                  a.minv, a.grad)
     nbr, fw = nl.nbr, nl.fw
-    corr, eh2, acs_h, nu4 = mc
-    xi = x[i, 0]
-    yi = x[i, 1]
-    vxi = v[i, 0]
-    vyi = v[i, 1]
-    sixx = s[i, 0] - p[i]
-    siyy = s[i, 1] - p[i]
-    sixy = s[i, 2]
-    rhoi = rho[i]
-    ax, ay, vx, vy = sums[i, 0], sums[i, 1], sums[i, 2], sums[i, 3]
-    dampx = accd[i, 0] if nu4 != 0.0 else 0.0
-    dampy = accd[i, 1] if nu4 != 0.0 else 0.0
-    for k in range(nl.start[i], nl.offsets[i + 1]):
-        f = fw[k]
-        j = nbr[k]
-        if f == 0.0 or (kind[i] != 0 and kind[j] != 0):
-            continue
-        fx, fy, q, cgx, cgy = pair_force(
-            f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
-            (sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2]),
-            (minv[i, 0] + minv[j, 0], minv[i, 1] + minv[j, 1], minv[i, 2] + minv[j, 2]), corr,
-            rhoi + rho[j], eh2, acs_h)
-        ax += vol[j] * fx
-        ay += vol[j] * fy
-        if q != 0.0:
-            vx += (m[j] * q) * cgx
-            vy += (m[j] * q) * cgy
-        na = nu4 != 0.0 and kind[i] == 0 and kind[j] == 0
-        if na:
-            ux, uy = nonaffine_term(f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
-                                    grad[i, 0] + grad[j, 0], grad[i, 1] + grad[j, 1],
-                                    grad[i, 2] + grad[j, 2], grad[i, 3] + grad[j, 3], nu4,
-                                    rhoi + rho[j])
-            dampx += m[j] * ux
-            dampy += m[j] * uy
-        if once:
-            sums[j, 0] -= vol[i] * fx
-            sums[j, 1] -= vol[i] * fy
-            if q != 0.0:
-                sums[j, 2] -= (m[i] * q) * cgx
-                sums[j, 3] -= (m[i] * q) * cgy
-            if na:
-                accd[j, 0] -= m[i] * ux
-                accd[j, 1] -= m[i] * uy
-    return ax, ay, vx, vy, dampx, dampy
-
-
-@nb.njit(cache=True)
-def momentum(n, n_owned, a, nl, mp, sums, acc, accd, once=True):
-    """:func:`acceleration` with each pair visited once.
-
-    ``a`` is the particles' record (reads x, v, m, rho, vol, p, s, kind, minv, grad), ``nl``
-    the lists' (offsets, nbr, fw, and the rows' ``order`` and ``start``); ``acc`` and
-    ``accd`` are written.
-
-    The rows of all ``n`` particles held are taken in ``order`` (ascending global id), each
-    from entry ``start[i]`` (its first neighbour of a higher id) on; a pair's terms
-    (:func:`pair_force`) are computed once, with the lower id as i, and added to i and, with
-    the opposite sign and the other's S and m, to j, through the partial sums ``sums``
-    (n, 4).  A particle thus receives its terms in ascending neighbour id, from the lower
-    ids' rows and then its own: the order and the bits of its full row, so the result does
-    not depend on the decomposition.  Sums of ghosts and boundary particles are formed and
-    dropped; a boundary row passes terms to its granular neighbours only.  With ``once``
-    False: the rows ``order`` whole (``start`` = ``offsets``), nothing passed on.  The
-    non-affine viscosity (D29, with ``mp.nonaffine``) goes to ``accd`` (n, 2), not ``acc``
-    (the integrator applies it as a damping, :func:`psph.integrator.verlet`); ``accd`` also
-    holds its partial sums until a row is reached.
-    """
-    mc = (mp.corr, mp.eps_visc * mp.h * mp.h, mp.alpha_visc * mp.cs * mp.h, mp.nonaffine)
-    nu4 = mp.nonaffine
-    kind = a.kind
-    for i in range(n):
-        for c in range(4):
-            sums[i, c] = 0.0
-        if nu4 != 0.0:
-            accd[i, 0] = 0.0
-            accd[i, 1] = 0.0
+    eh2, acs_h, nu4 = mp.eps_visc * mp.h * mp.h, mp.alpha_visc * mp.cs * mp.h, mp.nonaffine
+    clear_sums(n, sums, accd, nu4 != 0.0)
     for r in range(len(nl.order)):
         i = nl.order[r]
         if kind[i] != 0 and not once:
-            acc[i, 0] = 0.0
-            acc[i, 1] = 0.0
+            acc[i, 0], acc[i, 1] = 0.0, 0.0
             continue
-        ax, ay, vx, vy, dampx, dampy = momentum_row(i, a, nl, mc, sums, accd, once)
+        xi, yi, vxi, vyi, rhoi = x[i, 0], x[i, 1], v[i, 0], v[i, 1], rho[i]
+        sixx, siyy, sixy = s[i, 0] - p[i], s[i, 1] - p[i], s[i, 2]
+        mixx, miyy, mixy = minv[i, 0], minv[i, 1], minv[i, 2]
+        ax, ay, vx, vy = sums[i, 0], sums[i, 1], sums[i, 2], sums[i, 3]
+        dampx, dampy = (accd[i, 0], accd[i, 1]) if nu4 != 0.0 else (0.0, 0.0)
+        for k in range(nl.start[i], nl.offsets[i + 1]):
+            f = fw[k]
+            j = nbr[k]
+            if f == 0.0 or (kind[i] != 0 and kind[j] != 0):
+                continue
+            fx, fy, q, cgx, cgy = pair_force(
+                f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
+                (sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2]),
+                (mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2]), mp.corr,
+                rhoi + rho[j], eh2, acs_h)
+            ax += vol[j] * fx
+            ay += vol[j] * fy
+            if q != 0.0:
+                vx += (m[j] * q) * cgx
+                vy += (m[j] * q) * cgy
+            na = nu4 != 0.0 and kind[i] == 0 and kind[j] == 0
+            if na:
+                ux, uy = nonaffine_term(f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0],
+                                        vyi - v[j, 1], grad[i, 0] + grad[j, 0],
+                                        grad[i, 1] + grad[j, 1], grad[i, 2] + grad[j, 2],
+                                        grad[i, 3] + grad[j, 3], nu4, rhoi + rho[j])
+                dampx += m[j] * ux
+                dampy += m[j] * uy
+            if once:
+                sums[j, 0] -= vol[i] * fx
+                sums[j, 1] -= vol[i] * fy
+                if q != 0.0:
+                    sums[j, 2] -= (m[i] * q) * cgx
+                    sums[j, 3] -= (m[i] * q) * cgy
+                if na:
+                    accd[j, 0] -= m[i] * ux
+                    accd[j, 1] -= m[i] * uy
         if i < n_owned:
-            if kind[i] == 0:
-                acc[i, 0] = ax / a.rho[i] + vx + mp.grav_x
-                acc[i, 1] = ay / a.rho[i] + vy + mp.grav
-            else:
-                acc[i, 0] = 0.0
-                acc[i, 1] = 0.0
+            granular = kind[i] == 0
+            acc[i, 0] = ax / rhoi + vx + mp.grav_x if granular else 0.0
+            acc[i, 1] = ay / rhoi + vy + mp.grav if granular else 0.0
             if nu4 != 0.0:
-                accd[i, 0] = dampx
-                accd[i, 1] = dampy
+                accd[i, 0], accd[i, 1] = dampx, dampy
+
+
+@nb.njit(cache=True)
+def clear_sums(n, sums, accd, damping):
+    """Zero the partial sums of :func:`momentum` (and the damping's, with ``damping``)."""
+    for i in range(n):
+        for c in range(4):
+            sums[i, c] = 0.0
+        if damping:
+            accd[i, 0] = 0.0
+            accd[i, 1] = 0.0
 
 
 @nb.njit(cache=True)

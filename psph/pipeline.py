@@ -184,6 +184,7 @@ class Scheme:
         """The pipeline as a markdown table: pass, stage, reads, writes, what it computes."""
         rows = ["| # | pass | stage | reads | writes | computes |", "|---|---|---|---|---|---|"]
         for k, ps in enumerate(self.passes, 1):
+            doc = ps.doc.replace("|", "\\|")
             rows.append(f"| {k} | {ps.name} | {ps.stage} | {', '.join(ps.reads)} | "
-                        f"{', '.join(ps.writes)} | {ps.doc} |")
+                        f"{', '.join(ps.writes)} | {doc} |")
         return "\n".join(rows)

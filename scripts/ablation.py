@@ -9,17 +9,14 @@ Usage: .venv/bin/python scripts/ablation.py [--steps 6000] [--out docs/ablation.
    particle (a stable run never rises above H0), runout (L - L0)/L0, max speed at the end.
 """
 import argparse
-import os
-import sys
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from psph import scene  # noqa: E402
-from psph.config import load  # noqa: E402
-from psph.decomposition import Distributor  # noqa: E402
-from psph.integrator import Simulation  # noqa: E402
+from psph import scene
+from psph.config import load
+from psph.decomposition import Distributor
+from psph.integrator import Simulation
 
 VARIANTS = [
     ("defaults", []),

@@ -9,13 +9,10 @@ with the bands of Lube et al. 2005).
 """
 import argparse
 import json
-import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from aspect_sweep import lube_bands  # noqa: E402
+from aspect_sweep import lube_bands
 
 
 def main():

@@ -22,12 +22,10 @@ import argparse
 import json
 import math
 import os
-import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from runs import parse_sweep_args, results, run_all  # noqa: E402
+from runs import parse_sweep_args, results, run_all
 
 
 def lube_bands(ax, aa, colours):
@@ -69,19 +67,7 @@ def main():
         rows.append(f"| {a:g} | {run_out:.3f} | {h:.3f} | {r['Ek']:.2g} | {r['n']} | "
                     f"{r['wall_s']:.0f} |")
     pts = np.array(pts)
-    small, large = pts[pts[:, 0] <= 1.8], pts[pts[:, 0] >= 2.8]
-    fit = {}
-    for name, sub in (("small", small), ("large", large)):
-        if len(sub) >= 2:
-            kr, cr = np.polyfit(np.log(sub[:, 0]), np.log(sub[:, 1]), 1)
-            kh, ch = np.polyfit(np.log(sub[:, 0]), np.log(sub[:, 2]), 1)
-            # the published prefactors belong to the published exponents: lambda1 of a^1,
-            # lambda2 of a^(2/3), fitted in log space with the exponent held
-            k_pub = 1.0 if name == "small" else 2.0 / 3.0
-            lam = math.exp(np.mean(np.log(sub[:, 1]) - k_pub * np.log(sub[:, 0])))
-            fit[name] = {"runout_exponent": kr, "runout_prefactor": math.exp(cr),
-                         "published_exponent": k_pub, "prefactor_at_published_exponent": lam,
-                         "height_exponent": kh, "height_prefactor": math.exp(ch)}
+    fit = fits(pts)
     table = ["| a | (L - L0)/L0 | H/L0 | E_k at end | particles | wall (s) |",
              "|---|---|---|---|---|---|", *rows, "",
              "| regime | runout exponent | runout prefactor | prefactor at the published "
@@ -100,6 +86,30 @@ def main():
                  f"{text}\n")
     with open(os.path.join(args.outdir, f"aspect{args.tag}.json"), "w") as fh:
         json.dump({"points": pts.tolist(), "fit": fit}, fh, indent=1)
+    figure(pts, os.path.join(args.outdir, f"aspect{args.tag}.png"))
+
+
+def fits(pts) -> dict:
+    """Power-law fits of the runout and the height, (L - L0)/L0 and H/L0 against a, over the
+    small (a <= 1.8) and the large (a >= 2.8) columns."""
+    small, large = pts[pts[:, 0] <= 1.8], pts[pts[:, 0] >= 2.8]
+    fit = {}
+    for name, sub in (("small", small), ("large", large)):
+        if len(sub) >= 2:
+            kr, cr = np.polyfit(np.log(sub[:, 0]), np.log(sub[:, 1]), 1)
+            kh, ch = np.polyfit(np.log(sub[:, 0]), np.log(sub[:, 2]), 1)
+            # the published prefactors belong to the published exponents: lambda1 of a^1,
+            # lambda2 of a^(2/3), fitted in log space with the exponent held
+            k_pub = 1.0 if name == "small" else 2.0 / 3.0
+            lam = math.exp(np.mean(np.log(sub[:, 1]) - k_pub * np.log(sub[:, 0])))
+            fit[name] = {"runout_exponent": kr, "runout_prefactor": math.exp(cr),
+                         "published_exponent": k_pub, "prefactor_at_published_exponent": lam,
+                         "height_exponent": kh, "height_prefactor": math.exp(ch)}
+    return fit
+
+
+def figure(pts, path) -> None:
+    """The runout and the height against a, log-log, with the published bands."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -117,7 +127,7 @@ def main():
               label=r"$\propto a^{0.4}$ (slope only)")
     ax.set(xlabel="a = H0/L0", ylabel="H/L0")
     ax.legend(fontsize=8)
-    fig.savefig(os.path.join(args.outdir, f"aspect{args.tag}.png"), dpi=120, bbox_inches="tight")
+    fig.savefig(path, dpi=120, bbox_inches="tight")
 
 
 if __name__ == "__main__":

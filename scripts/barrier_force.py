@@ -26,12 +26,10 @@ import h5py
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
-import runs  # noqa: E402
-from psph.config import load  # noqa: E402
-from psph.io import complete_snapshots, read_diagnostics  # noqa: E402
+import runs
+from psph.config import load
+from psph.io import complete_snapshots, read_diagnostics
 
 
 def analyse(path: str, name: str, window: float) -> dict:

@@ -28,14 +28,13 @@ import sys
 import tempfile
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from psph.config import load  # noqa: E402
-from psph.decomposition import Distributor  # noqa: E402
-from psph.driver import initial_share  # noqa: E402
-from psph.integrator import PHASES, Simulation  # noqa: E402
+from psph.config import load
+from psph.decomposition import Distributor
+from psph.driver import initial_share
+from psph.integrator import PHASES, Simulation
 
 
 def d_for(n, L0=0.1, H0=0.05):
@@ -122,60 +121,71 @@ def main():
     if args.against:
         return compare(args)
     dist = Distributor()
-    results = []
-    for n in args.sizes:
-        d = d_for(n)
-        # the paper's column and model, as every figure of docs/performance.md (the schema's
-        # default model is now mu(I)); --set material.model=... times another
-        cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", 'material.model="hypoplastic"',
-                          *args.overrides])
-        ids, kind, values = initial_share(cfg, dist)
-        if args.order == "morton":
-            perm = morton_order(values["x"], 2.0 * d)
-            ids, kind = np.sort(ids), kind[perm]
-            values = {k: v[perm] for k, v in values.items()}
-        sim = Simulation(cfg, dist, ids, kind, values)
-        for _ in range(20):                      # compile and settle
-            sim.step()
-        ntot = dist.allsum_int(sim.parts.n_owned)
-        ngran = dist.allsum_int(int(np.count_nonzero(sim.parts.owned("kind") == 0)))
-        rates, phase_tot = [], dict.fromkeys(PHASES, 0.0)
-        for _ in range(args.repeats):
-            t0 = dict(sim.timers.t)
-            dist.comm.Barrier()
-            w0 = time.perf_counter()
-            for _ in range(args.steps):
-                sim.step()
-            dist.comm.Barrier()
-            wall = time.perf_counter() - w0
-            rates.append(ntot * args.steps / wall)
-            for k in PHASES:
-                phase_tot[k] += sim.timers.t[k] - t0[k]
-        med = statistics.median(rates)
-        tot = sum(phase_tot.values()) or 1.0
-        pairs = dist.allsum_int(interacting_pairs(sim))
-        nbytes = dist.allsum_int(memory_bytes(sim))
-        res = {"n_granular": ngran, "n_total": ntot, "d": d, "ranks": dist.size,
-               "median_particle_steps_per_s": med,
-               "per_rank": med / dist.size,
-               "pairs_per_particle": pairs / ntot,
-               "median_pairs_per_s": med * pairs / ntot,
-               "bytes_per_particle": nbytes / ntot,
-               "runs": rates, "phase_share": {k: v / tot for k, v in phase_tot.items()}}
-        results.append(res)
-        if dist.rank == 0:
-            print(f"N = {ngran} granular + {ntot - ngran} boundary, {dist.size} rank(s): "
-                  f"median {med:.3g} particle-steps/s ({med / dist.size:.3g} per rank), "
-                  f"runs {', '.join(f'{r:.3g}' for r in rates)}", flush=True)
-            print(f"   {res['median_pairs_per_s']:.3g} interacting pairs/s "
-                  f"({res['pairs_per_particle']:.1f} per particle); "
-                  f"{res['bytes_per_particle']:.0f} bytes per particle held", flush=True)
-            print("   phases: " + ", ".join(f"{k} {100 * v:.0f}%"
-                                           for k, v in res["phase_share"].items() if v > 0.005))
+    results = [bench_size(args, dist, n) for n in args.sizes]
     if args.json and dist.rank == 0:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=1)
 
+
+def bench_size(args, dist, n) -> dict:
+    """Time the step of the paper's column with about ``n`` granular particles; print and
+    return the figures (rank 0 prints)."""
+    d = d_for(n)
+    # the paper's column and model, as every figure of docs/performance.md (the schema's
+    # default model is now mu(I)); --set material.model=... times another
+    cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", 'material.model="hypoplastic"',
+                      *args.overrides])
+    ids, kind, values = initial_share(cfg, dist)
+    if args.order == "morton":
+        perm = morton_order(values["x"], 2.0 * d)
+        ids, kind = np.sort(ids), kind[perm]
+        values = {k: v[perm] for k, v in values.items()}
+    sim = Simulation(cfg, dist, ids, kind, values)
+    for _ in range(20):                      # compile and settle
+        sim.step()
+    ntot = dist.allsum_int(sim.parts.n_owned)
+    ngran = dist.allsum_int(int(np.count_nonzero(sim.parts.owned("kind") == 0)))
+    rates, phase_tot = time_steps(sim, dist, ntot, args.steps, args.repeats)
+    med = statistics.median(rates)
+    tot = sum(phase_tot.values()) or 1.0
+    pairs = dist.allsum_int(interacting_pairs(sim))
+    nbytes = dist.allsum_int(memory_bytes(sim))
+    res = {"n_granular": ngran, "n_total": ntot, "d": d, "ranks": dist.size,
+           "median_particle_steps_per_s": med,
+           "per_rank": med / dist.size,
+           "pairs_per_particle": pairs / ntot,
+           "median_pairs_per_s": med * pairs / ntot,
+           "bytes_per_particle": nbytes / ntot,
+           "runs": rates, "phase_share": {k: v / tot for k, v in phase_tot.items()}}
+    if dist.rank == 0:
+        print(f"N = {ngran} granular + {ntot - ngran} boundary, {dist.size} rank(s): "
+              f"median {med:.3g} particle-steps/s ({med / dist.size:.3g} per rank), "
+              f"runs {', '.join(f'{r:.3g}' for r in rates)}", flush=True)
+        print(f"   {res['median_pairs_per_s']:.3g} interacting pairs/s "
+              f"({res['pairs_per_particle']:.1f} per particle); "
+              f"{res['bytes_per_particle']:.0f} bytes per particle held", flush=True)
+        print("   phases: " + ", ".join(f"{k} {100 * v:.0f}%"
+                                       for k, v in res["phase_share"].items() if v > 0.005))
+    return res
+
+
+
+def time_steps(sim, dist, ntot, steps, repeats):
+    """Particle-steps per second of ``repeats`` rounds of ``steps`` steps, and the seconds
+    spent in each phase over them all."""
+    rates, phase_tot = [], dict.fromkeys(PHASES, 0.0)
+    for _ in range(repeats):
+        t0 = dict(sim.timers.t)
+        dist.comm.Barrier()
+        w0 = time.perf_counter()
+        for _ in range(steps):
+            sim.step()
+        dist.comm.Barrier()
+        wall = time.perf_counter() - w0
+        rates.append(ntot * steps / wall)
+        for k in PHASES:
+            phase_tot[k] += sim.timers.t[k] - t0[k]
+    return rates, phase_tot
 
 if __name__ == "__main__":
     main()

@@ -35,18 +35,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import subprocess
-import sys
 import tempfile
 
-import h5py
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-
-from psph.diagnostics import connected_deposit  # noqa: E402
-from psph.io import complete_snapshots  # noqa: E402
+from psph.diagnostics import connected_deposit
+from runs import last_snapshot, launch
 
 DEPTHS = (0.02, 0.05, 0.1)
 #: width of the bins of the surface profile compared between resolutions, in L0
@@ -55,12 +49,8 @@ BIN = 0.05
 
 def measure(path: str) -> dict:
     """The front by each rule ((L - L0)/L0) and H/H0 of a run file's last snapshot."""
-    import tomllib
-    with h5py.File(path, "r") as f:
-        last = f["snapshots"][complete_snapshots(f)[-1]]
-        kind = last["kind"][:]
-        x = last["x"][:][kind == 0]
-        cfg = tomllib.loads(f.attrs["config"])
+    last, cfg, _ = last_snapshot(path)
+    x = last["x"][last["kind"] == 0]
     d = cfg["sph"]["d"]
     L0 = cfg.get("scene", {}).get("length", 0.1)
     H0 = cfg.get("scene", {}).get("height", 0.05)
@@ -119,12 +109,8 @@ def mean_rows(rows: list[dict], keys: list[str]) -> list[dict]:
 
 
 def run(scene, d, sets, tb, ranks, path) -> None:
-    cmd = [sys.executable, "-m", "psph"] + ([scene] if scene else [])
-    if ranks > 1:
-        cmd = ["mpirun", "-n", str(ranks)] + cmd
-    for s in list(sets) + [f"sph.d={d}", f"time.tb_end={tb}", "output.snapshot_every_tb=1.0"]:
-        cmd += ["--set", s]
-    subprocess.run(cmd + ["--quiet", "--overwrite", "--output", path], check=True, cwd=ROOT)
+    launch(path, [*sets, f"sph.d={d}", f"time.tb_end={tb}", "output.snapshot_every_tb=1.0"],
+           scene, ranks)
 
 
 def main() -> None:

@@ -13,16 +13,13 @@ timing they measure a little (they add two messages a step), so read the split, 
 total. Prints, per rank, the totals and the cost per step in microseconds.
 """
 import argparse
-import os
-import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from psph.cli import DEFAULT_SCENE  # noqa: E402
-from psph.config import load  # noqa: E402
-from psph.decomposition import Distributor  # noqa: E402
-from psph.driver import run  # noqa: E402
+from psph.cli import DEFAULT_SCENE
+from psph.config import load
+from psph.decomposition import Distributor
+from psph.driver import run
 
 
 def main() -> None:

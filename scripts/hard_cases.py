@@ -16,7 +16,6 @@ import argparse
 import math
 import os
 import re
-import subprocess
 import sys
 import tempfile
 import time
@@ -27,14 +26,13 @@ import h5py
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
 
-from psph.config import load  # noqa: E402
-from psph.diagnostics import beyond_faces  # noqa: E402
-from psph.io import complete_snapshots, read_diagnostics  # noqa: E402
-from psph.physics.wall_faces import faces_of  # noqa: E402
+from psph.config import load
+from psph.diagnostics import beyond_faces
+from psph.io import complete_snapshots, read_diagnostics
+from psph.domain import faces_of
+from runs import launch
 
-PY = sys.executable
 DOC = os.path.join(ROOT, "docs", "robustness.md")
 BEGIN, END = "<!-- hard-cases: begin -->", "<!-- hard-cases: end -->"
 
@@ -91,18 +89,9 @@ class Run:
 def psph(workdir, name, sets, ranks=1, scene=None, oversubscribe=False) -> Run:
     """Run psph with ``--set`` overrides ``sets`` into ``workdir/name.h5``."""
     path = os.path.join(workdir, f"{name}.h5")
-    cmd = [PY, "-m", "psph", "--quiet", "--overwrite", "--output", path]
-    if scene:
-        cmd.insert(3, os.path.join(ROOT, scene))
-    for s in sets:
-        cmd += ["--set", s]
-    if ranks > 1:
-        cmd = ["mpirun", "-n", str(ranks), *cmd]
     t0 = time.perf_counter()
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    r = launch(path, sets, os.path.join(ROOT, scene) if scene else None, ranks, ok=(0, 3))
     wall = time.perf_counter() - t0
-    if r.returncode not in (0, 3):
-        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}):\n{r.stderr[-3000:]}")
     from psph.cli import DEFAULT_SCENE
     cfg = load(os.path.join(ROOT, scene) if scene else None, sets,
                data=None if scene else DEFAULT_SCENE)

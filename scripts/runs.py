@@ -37,21 +37,45 @@ def shipped_run(path, name, ranks):
                     scene=os.path.join(ROOT, "run", f"{name}.toml"), ranks=ranks)
 
 
-def run_psph(path, overrides, scene=None, ranks=1, reuse=False):
-    """Run one scene into ``path`` unless ``reuse`` and it exists; return ``path``."""
-    if reuse and os.path.exists(path):
-        return path
-    cmd = [PY, "-m", "psph", "--quiet", "--overwrite", "--output", path]
+#: how a script starts psph: this checkout's interpreter, or ``PSPH_CMD`` (say, another
+#: checkout's ``PYTHONPATH=... python -m psph``)
+PSPH = os.environ.get("PSPH_CMD", f"{PY} -m psph").split()
+
+
+def launch(path, overrides, scene=None, ranks=1, ok=(0,), capture=True):
+    """The one launcher of the scripts: run psph on ``scene`` (the built-in default when
+    None) with the ``section.key=value`` ``overrides`` into ``path``, on ``ranks`` ranks
+    (mpirun); return the finished process.  An exit status outside ``ok`` raises, with the
+    end of stderr."""
+    cmd = [*PSPH, "--quiet", "--overwrite", "--output", path]
     if scene:
-        cmd.insert(3, scene)
+        cmd.insert(len(PSPH), scene)
     for o in overrides:
         cmd += ["--set", o]
     if ranks > 1:
         cmd = ["mpirun", "-n", str(ranks), *cmd]
-    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    if r.returncode:
-        raise RuntimeError(f"{' '.join(cmd)} failed:\n{r.stderr[-3000:]}")
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=capture, text=True)
+    if r.returncode not in ok:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}):\n"
+                           f"{(r.stderr or '')[-3000:]}")
+    return r
+
+
+def run_psph(path, overrides, scene=None, ranks=1, reuse=False):
+    """Run one scene into ``path`` unless ``reuse`` and it exists; return ``path``."""
+    if not (reuse and os.path.exists(path)):
+        launch(path, overrides, scene, ranks)
     return path
+
+
+def last_snapshot(path, names=("id", "kind", "x", "v")):
+    """The one reader of the scripts: the fields ``names`` of the last complete snapshot of
+    the run file ``path``, and its configuration (a dict of sections), its attributes
+    (``tb``, ``step``, ...)."""
+    with h5py.File(path, "r") as f:
+        g = f["snapshots"][complete_snapshots(f)[-1]]
+        out = {k: g[k][:] for k in names}
+        return out, tomllib.loads(f.attrs["config"]), dict(g.attrs)
 
 
 def run_all(jobs, n_parallel=2):

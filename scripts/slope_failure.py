@@ -23,13 +23,11 @@ import h5py
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, ROOT)
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
 
-from psph import geometry  # noqa: E402
-import runs  # noqa: E402
-from psph.config import load  # noqa: E402
-from psph.io import complete_snapshots  # noqa: E402
+from psph import geometry
+import runs
+from psph.config import load
+from psph.io import complete_snapshots
 
 
 def face_angle(x: np.ndarray, d: float, height: float, x_crest: float) -> float:

@@ -17,12 +17,9 @@ import itertools
 import json
 import math
 import os
-import sys
 
-import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from runs import parse_sweep_args, ep_error, results, run_all  # noqa: E402
+from runs import parse_sweep_args, ep_error, results, run_all
 
 EXP_RUNOUT, EXP_RUNOUT_TOL, EXP_HEIGHT = 0.75, 0.15, 1.0
 
@@ -52,8 +49,25 @@ def main():
     paths = dict(zip(order_idx, run_all([jobs[k] for k in order_idx], args.jobs)))
     res = {grid[k]: results(paths[k]) for k in range(len(grid))}
     ref_key = (min(args.d), max(args.cs))
-    ref = res[ref_key]
-    L0, H0 = 0.1, 0.05
+    rows = error_rows(res, res[ref_key])
+    text = "\n".join(table(rows) + convergence_table(res, args.d, args.cs))
+    print(text)
+    with open(os.path.join(args.outdir, f"speed_vs_error{args.tag}.md"), "w") as fh:
+        fh.write(f"`scripts/speed_vs_error.py` (t_b = {args.tb}, reference d = "
+                 f"{1e3 * ref_key[0]:g} mm, Cs = {ref_key[1]:g} m/s; experiment: "
+                 f"(L-L0)/L0 = {EXP_RUNOUT} +- {EXP_RUNOUT_TOL}, H/H0 = 1; extra settings "
+                 f"{args.overrides}):\n\n{text}\n")
+    with open(os.path.join(args.outdir, f"speed_vs_error{args.tag}.json"), "w") as fh:
+        json.dump(rows, fh, indent=1)
+    figure(rows, os.path.join(args.outdir, f"speed_vs_error{args.tag}.png"))
+
+
+L0, H0 = 0.1, 0.05
+
+
+def error_rows(res, ref) -> list:
+    """One row per run: its cost and its errors against the reference run and experiment,
+    sorted by wall time, with its place on the Pareto front of (wall time, E_p error)."""
     rows = []
     for (d, cs), r in res.items():
         ro = (r["front"] - L0) / L0
@@ -68,9 +82,14 @@ def main():
         })
     rows.sort(key=lambda x: x["wall_s"])
     best = math.inf
-    for row in rows:        # Pareto front in (wall time, E_p error against the reference)
+    for row in rows:
         row["pareto"] = row["err_ep_ref"] < best
         best = min(best, row["err_ep_ref"])
+    return rows
+
+
+def table(rows) -> list:
+    """The rows as markdown lines."""
     lines = ["| d (mm) | Cs (m/s) | particles | steps | wall (s) | particle-steps/s | (L-L0)/L0 | "
              "H/H0 | err runout vs ref | err H vs ref | RMS E_p vs ref | err runout vs exp | "
              "err H vs exp | Pareto |", "|" + "---|" * 14]
@@ -80,31 +99,34 @@ def main():
                      f"{r['err_runout_ref']:.3f} | {r['err_height_ref']:.3f} | "
                      f"{r['err_ep_ref']:.4f} | {r['err_runout_exp']:.3f} | "
                      f"{r['err_height_exp']:.3f} | {'*' if r['pareto'] else ''} |")
-    conv = ["", "| Cs (m/s) | runout at d = " + ", ".join(f"{1e3 * d:g}" for d in args.d) +
+    return lines
+
+
+def convergence_table(res, d_list, cs_list) -> list:
+    """Markdown lines of each Cs's runs over three d: the figures and their observed orders."""
+    conv = ["", "| Cs (m/s) | runout at d = " + ", ".join(f"{1e3 * d:g}" for d in d_list) +
             " mm | observed order (runout) | H/H0 | observed order (H) | "
             "RMS E_p difference, d1-d2 and d2-d3 | observed order (E_p) |",
             "|---|---|---|---|---|---|---|"]
-    ds = sorted(args.d, reverse=True)
-    if len(ds) == 3:
-        ratio = ds[0] / ds[1]
-        for cs in args.cs:
-            ro = [(res[(d, cs)]["front"] - L0) / L0 for d in ds]
-            hh = [res[(d, cs)]["top"] / H0 for d in ds]
-            e12 = ep_error(res[(ds[0], cs)], res[(ds[1], cs)])
-            e23 = ep_error(res[(ds[1], cs)], res[(ds[2], cs)])
-            p_ep = math.log(e12 / e23) / math.log(ratio) if e12 > 0 and e23 > 0 else float("nan")
-            conv.append(f"| {cs:g} | {', '.join(f'{v:.3f}' for v in ro)} | {order(ro, ratio):.2f} "
-                        f"| {', '.join(f'{v:.3f}' for v in hh)} | {order(hh, ratio):.2f} "
-                        f"| {e12:.4f}, {e23:.4f} | {p_ep:.2f} |")
-    text = "\n".join(lines + conv)
-    print(text)
-    with open(os.path.join(args.outdir, f"speed_vs_error{args.tag}.md"), "w") as fh:
-        fh.write(f"`scripts/speed_vs_error.py` (t_b = {args.tb}, reference d = "
-                 f"{1e3 * ref_key[0]:g} mm, Cs = {ref_key[1]:g} m/s; experiment: "
-                 f"(L-L0)/L0 = {EXP_RUNOUT} +- {EXP_RUNOUT_TOL}, H/H0 = 1; extra settings "
-                 f"{args.overrides}):\n\n{text}\n")
-    with open(os.path.join(args.outdir, f"speed_vs_error{args.tag}.json"), "w") as fh:
-        json.dump(rows, fh, indent=1)
+    ds = sorted(d_list, reverse=True)
+    if len(ds) != 3:
+        return conv
+    ratio = ds[0] / ds[1]
+    for cs in cs_list:
+        ro = [(res[(d, cs)]["front"] - L0) / L0 for d in ds]
+        hh = [res[(d, cs)]["top"] / H0 for d in ds]
+        e12 = ep_error(res[(ds[0], cs)], res[(ds[1], cs)])
+        e23 = ep_error(res[(ds[1], cs)], res[(ds[2], cs)])
+        p_ep = math.log(e12 / e23) / math.log(ratio) if e12 > 0 and e23 > 0 else float("nan")
+        conv.append(f"| {cs:g} | {', '.join(f'{v:.3f}' for v in ro)} | {order(ro, ratio):.2f} "
+                    f"| {', '.join(f'{v:.3f}' for v in hh)} | {order(hh, ratio):.2f} "
+                    f"| {e12:.4f}, {e23:.4f} | {p_ep:.2f} |")
+    return conv
+
+
+def figure(rows, path) -> None:
+    """Error against wall time, log-log: E_p against the finest run, runout against
+    experiment; the Pareto front in red."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -117,8 +139,7 @@ def main():
                         fontsize=7)
         ax.set(xlabel="wall time (s)", ylabel=label)
     axs[0].set_title("labels: d (mm) / Cs (m/s); red: Pareto front", fontsize=9)
-    fig.savefig(os.path.join(args.outdir, f"speed_vs_error{args.tag}.png"), dpi=120,
-                bbox_inches="tight")
+    fig.savefig(path, dpi=120, bbox_inches="tight")
 
 
 if __name__ == "__main__":

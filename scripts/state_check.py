@@ -19,14 +19,12 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if os.environ.get("PYTHONPATH") is None:
-    sys.path.insert(0, ROOT)
 
-from psph.cli import DEFAULT_SCENE  # noqa: E402
-from psph.config import load  # noqa: E402
-from psph.decomposition import Distributor  # noqa: E402
-from psph.driver import initial_share  # noqa: E402
-from psph.integrator import Simulation  # noqa: E402
+from psph.cli import DEFAULT_SCENE
+from psph.config import load
+from psph.decomposition import Distributor
+from psph.driver import initial_share
+from psph.integrator import Simulation
 
 SCENES = {
     "default": (None, []),

@@ -22,19 +22,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
-import sys
 import tempfile
 
 import h5py
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-PSPH = os.environ.get("PSPH_CMD", f"{sys.executable} -m psph").split()
-sys.path.insert(0, ROOT)
-
-from psph.diagnostics import connected_deposit  # noqa: E402
-from psph.io import complete_snapshots, read_diagnostics  # noqa: E402
+from psph.diagnostics import connected_deposit
+from psph.io import read_diagnostics
+from runs import last_snapshot, launch
 
 
 def first_below(tb, ek, frac) -> float:
@@ -50,12 +45,9 @@ def measure(path: str) -> dict:
     """The figures of the module docstring, from a run file."""
     with h5py.File(path, "r") as f:
         rec = read_diagnostics(f)
-        last = f["snapshots"][complete_snapshots(f)[-1]]
-        kind = last["kind"][:]
-        x = last["x"][:][kind == 0]
-        v = last["v"][:][kind == 0]
-        import tomllib
-        cfg = tomllib.loads(f.attrs["config"])
+    last, cfg, _ = last_snapshot(path)
+    x = last["x"][last["kind"] == 0]
+    v = last["v"][last["kind"] == 0]
     d = cfg["sph"]["d"]
     tb, ek = rec["tb"], rec["Ek"]
     peak = float(ek.max())
@@ -110,18 +102,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         path = args.out or os.path.join(tmp, "stopping.h5")
-        cmd = [*PSPH, "--quiet", "--overwrite", "--output", path,
-               "--set", f"time.tb_end={args.tb}", "--set", "output.snapshot_every_tb=0.5",
-               "--set", "guards.outside=0.5"]
-        if args.scene:
-            cmd.insert(3, args.scene)
-        for o in args.overrides:
-            cmd += ["--set", o]
-        if args.ranks > 1:
-            cmd = ["mpirun", "-n", str(args.ranks), *cmd]
-        r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-        if r.returncode not in (0, 3):
-            sys.exit(r.stderr[-2000:])
+        r = launch(path, [f"time.tb_end={args.tb}", "output.snapshot_every_tb=0.5",
+                          "guards.outside=0.5", *args.overrides], args.scene, args.ranks,
+                   ok=(0, 3))
         if r.returncode == 3:
             print(r.stderr.strip().splitlines()[-1])
         print(report(measure(path)))

@@ -11,18 +11,15 @@ stress that alternates from particle to particle (the rows' mode of docs/validat
 or is noise has them alike.  A diagnostic of the state, read from the file; no run.
 """
 import argparse
-import os
-import sys
 import tomllib
 
 import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from psph.config import load  # noqa: E402
-from psph.io import complete_snapshots  # noqa: E402
-from psph.neighbours import NeighbourList  # noqa: E402
+from psph.config import load
+from psph.io import complete_snapshots
+from psph.neighbours import NeighbourList
 
 
 def noise(x: np.ndarray, sxy: np.ndarray, p: np.ndarray, h: float,

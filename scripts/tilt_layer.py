@@ -14,18 +14,16 @@ in units of d.
 """
 import argparse
 import os
-import sys
 import tempfile
 
-import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from psph.config import load  # noqa: E402
-from psph.decomposition import Distributor  # noqa: E402
-from psph.driver import run  # noqa: E402
-from psph.io import complete_snapshots, read_snapshot  # noqa: E402
+from psph.config import load
+from psph.decomposition import Distributor
+from psph.driver import run
+from psph.io import read_snapshot
+from runs import last_snapshot
 
 BASE = ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.04",
         "scene.height=0.01", "sph.d=1e-3", "sph.cs=20.0", 'material.model="drucker_prager"',
@@ -34,10 +32,9 @@ BASE = ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.04",
 
 def last_positions(path: str) -> tuple[np.ndarray, np.ndarray]:
     """Positions sorted by id and the granular mask of the last snapshot of ``path``."""
-    with h5py.File(path, "r") as f:
-        g = f["snapshots"][complete_snapshots(f)[-1]]
-        o = np.argsort(g["id"][:])
-        return g["x"][:][o], g["kind"][:][o] == 0
+    g, _, _ = last_snapshot(path, ("id", "kind", "x"))
+    o = np.argsort(g["id"])
+    return g["x"][o], g["kind"][o] == 0
 
 
 def main() -> None:

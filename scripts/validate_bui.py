@@ -27,16 +27,16 @@ Writes ``bui2008.md`` (a table) and ``bui2008.png`` under --outdir.
 """
 import argparse
 import os
-import subprocess
 import sys
 
 import h5py
 import numpy as np
 
+from runs import launch
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 #: the digitised measurements (tests/data, so that a clone holds them)
 DATA = os.path.join(ROOT, "tests", "data")
-PY = os.path.join(ROOT, ".venv", "bin", "python")
 #: Overrides of run/bui2008.toml (mu(I) as shipped) for each model: Bui's Drucker-Prager and the
 #: paper's hypoplastic law take the rods' phi = 19.8 deg, c = 0 and psi = 0
 ROD = ["material.phi_deg=19.8", "material.cohesion=0.0"]
@@ -164,14 +164,9 @@ def main():
         ov = MODELS[model]
         path = os.path.join(args.outdir, f"bui2008{args.tag}-{model}.h5")
         if not (args.reuse and os.path.exists(path)):
-            cmd = [PY, "-m", "psph", os.path.join(ROOT, "run", "bui2008.toml"), "--quiet",
-                   "--overwrite", "--output", path, "--set", f"sph.d={args.d!r}"]
-            for o in ov + args.overrides:
-                cmd += ["--set", o]
-            if args.ranks > 1:
-                cmd = ["mpirun", "-n", str(args.ranks), *cmd]
-            print("running", " ".join(cmd), flush=True)
-            subprocess.run(cmd, cwd=ROOT, check=True)
+            print(f"running run/bui2008.toml, {model}, on {args.ranks} rank(s)", flush=True)
+            launch(path, [f"sph.d={args.d!r}", *ov, *args.overrides],
+                   os.path.join(ROOT, "run", "bui2008.toml"), args.ranks, capture=False)
         results[model] = evaluate(path, args.d, L0, H0, exp_s, exp_f)
     rows = ["| model | RMS surface (mm) | RMS, 5 mm envelope (mm) | runout, front (m) | "
             "runout, 2 mm deep (m) | height at wall (m) | failure angle (deg) | E_k at end | t_b |",

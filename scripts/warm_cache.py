@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -59,13 +58,10 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     from mpi4py import MPI
     n = warm(Distributor(MPI.COMM_SELF))
-    mpirun = shutil.which("mpirun")
-    if args.ranks > 1 and mpirun:
+    if args.ranks > 1 and shutil.which("mpirun"):
+        from runs import launch
         with tempfile.TemporaryDirectory() as tmp:
-            subprocess.run([mpirun, "-n", str(args.ranks), sys.executable, "-m", "psph",
-                            *[a for s in TINY for a in ("--set", s)], "--quiet",
-                            "--output", os.path.join(tmp, "warm.h5")],
-                           check=True, stdout=subprocess.DEVNULL)
+            launch(os.path.join(tmp, "warm.h5"), TINY, ranks=args.ranks)
     print(f"psph setup: numba kernels compiled into the cache ({n} variants, "
           f"{time.perf_counter() - t0:.0f} s)", file=sys.stderr)
     return 0

@@ -1,15 +1,11 @@
 """The fast subset of scripts/hard_cases.py: each case must pass its physical check (the full
 suite, with its table in docs/robustness.md, is ``scripts/hard_cases.py``)."""
-import os
-import sys
 
 import pytest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                                "scripts"))
-import hard_cases  # noqa: E402
+import hard_cases
 
-from test_cli import MPIRUN  # noqa: E402
+from test_cli import MPIRUN
 
 QUICK = [name for name, (_, quick) in hard_cases.CASES.items() if quick]
 

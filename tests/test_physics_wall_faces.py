@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from psph.physics.wall_faces import faces_of
+from psph.domain import faces_of
 
 
 def test_wall_faces_follow_the_scene(small_cfg):

@@ -13,9 +13,8 @@ from psph.io import complete_snapshots, read_diagnostics
 
 from test_cli import ROOT, psph
 
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
-import barrier_force  # noqa: E402
-import slope_failure  # noqa: E402
+import barrier_force
+import slope_failure
 
 COARSE = ["--set", "sph.d=3e-3", "--quiet"]
 

@@ -2,8 +2,6 @@
 gravity in E_p, a Drucker-Prager block sliding down a slope steeper than phi against the analytic
 acceleration with the model's simple-shear friction, and layers at rest on gentle slopes."""
 import math
-import os
-import sys
 
 import h5py
 import numpy as np
@@ -20,9 +18,7 @@ from psph.particles import arrays
 
 from conftest import serial_dist
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                                "scripts"))
-import block_slide  # noqa: E402
+import block_slide
 
 
 @pytest.mark.parametrize("theta", [0.0, 30.0, -20.0])

@@ -19,9 +19,8 @@ import pytest
 from conftest import ensemble_cs, run_all
 from test_cli import ROOT, psph
 
-sys.path.insert(0, os.path.join(ROOT, "scripts"))
-import runs  # noqa: E402,F401
-import validate_bui  # noqa: E402
+import runs  # noqa: F401
+import validate_bui
 
 EXPECT = os.path.join(ROOT, "tests", "data", "bui2008_small.json")
 # Drucker-Prager, as the expectation was made (run/bui2008.toml ships mu(I), and the
