@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import tempfile
 import tomllib
+import warnings
 
 import h5py
 import numpy as np
@@ -204,10 +205,14 @@ def run(scene=None, set=None, output=None, *, overwrite: bool = False,
     from .driver import run as drive
 
     path, data, sets = _layers(scene, set)
-    cfg = load(path, sets, data=data)
+    cfg = load(path, sets, data=data, data_source="psph.run")
     if every < 1:
         raise ConfigError(f"psph.run: every = {every!r}: must be >= 1")
     dist = Distributor(comm)
+    if dist.rank == 0:
+        for line in cfg.moved:
+            # a key under its old name: read under its new one, and said once
+            warnings.warn(line.removeprefix("psph: warning: "), FutureWarning, stacklevel=2)
     from .config import check_ranks
     err = check_ranks(cfg, dist.size)
     if err:

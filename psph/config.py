@@ -335,7 +335,7 @@ def _parse_override(text: str):
 
 
 def load(path: str | None = None, overrides: list[str] | tuple = (),
-         data: dict | None = None) -> Config:
+         data: dict | None = None, data_source: str = "data") -> Config:
     """Load and validate a configuration.
 
     Parameters
@@ -347,6 +347,11 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
         word is taken as a string).
     data : dict, optional
         Already-parsed ``{section: {key: value}}`` applied after the file, before overrides.
+    data_source : str
+        How messages name ``data``: ``"data"`` (the default) for stored or built-in
+        settings, which are not the user's (never reported unused, renamed keys read
+        silently: a run file's own configuration); another name (``"psph.run"``) for a
+        user's dict, treated as a scene file's keys.
 
     Returns
     -------
@@ -358,7 +363,7 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
         One line naming the file (or ``--set``), the key and the value.
     """
     values = {s: {k: spec.default for k, spec in keys.items()} for s, keys in SCHEMA.items()}
-    layers = _layers(path, overrides, data)
+    layers = _layers(path, overrides, data, data_source)
     explicit = set()
     #: one warning line per renamed or removed key given (psph.physics.RENAMED, REMOVED)
     moved: list[str] = []
@@ -381,7 +386,7 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
     return cfg
 
 
-def _layers(path, overrides, data) -> list:
+def _layers(path, overrides, data, data_source="data") -> list:
     """(source, {section: {key: value}}) of the scene file, the data and each override, in
     the order they apply."""
     layers = []
@@ -402,7 +407,7 @@ def _layers(path, overrides, data) -> list:
         if not layers[-1][1]:
             raise ConfigError(f"{path}: the scene file holds no keys")
     if data is not None:
-        layers.append(("data", data))
+        layers.append((data_source, data))
     for text in overrides:
         sec, key, value = _parse_override(text)
         layers.append(("--set", {sec: {key: value}}))

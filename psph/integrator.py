@@ -1,18 +1,18 @@
 """Time integration: Monaghan's (2005) two-level Verlet scheme with the CFL step, and the step
 that ties neighbours, the physics components, halo exchange and migration together.
 
-One step (docs/model.md, "Time stepping"; docs/architecture.md):
+One step (docs/model.md, "Time stepping"; docs/architecture.md, "One step"):
 
-1. the SPH passes over owned + ghost particles, in the order of :mod:`psph.physics`: kernel
-   values and density (:func:`psph.operators.pair_pass`), the gradient correction, the stress
-   model, the boundary particles' stress, then the momentum equation and the body forces for
-   the owned granular particles;
-2. Verlet update of the owned granular particles (boundary particles never move), kept inside
-   the wall faces, and of the density where it is advanced;
-3. one reduction: global max speed (for the next step's CFL), max displacement since the
+1. the scheme's declared passes in order (:mod:`psph.pipeline`, :func:`psph.schemes.paper`):
+   the kernel values and density (its first pass also finishes the ghosts' refresh), the
+   stress model, the walls, the momentum equation and the body forces and contact law for
+   the owned granular particles, then the Verlet update of the owned granular particles
+   (boundary particles never move), kept inside the wall faces, and of the density where it
+   is advanced;
+2. one reduction: global max speed (for the next step's CFL), max displacement since the
    last list build, and any rank's request to stop (a signal or the wall-time limit);
-4. if a particle may have moved half the skin: migrate, rebalance if needed, rebuild the
-   halo and the neighbour lists; otherwise the ghosts are left stale: the next step's pair
+3. if a particle may have moved half the skin: migrate, rebalance if needed, rebuild the
+   halo and the neighbour lists; otherwise the ghosts are left stale: the next step's first
    pass posts their refresh (one message each way), does the rows of the strip's interior,
    those that read no ghost, while it is in flight, and finishes it before the other rows
    (:meth:`Simulation.sync` refreshes them at once for a reader between steps).
@@ -213,13 +213,10 @@ class Simulation:
         self.n_rebuilds = 0
         #: wall-face corrections of owned particles on this rank (D19)
         self.wall_hits = 0
-        self.walls = ph.faces.prm
         self.n_rebalances = 0
         #: grains this rank removed from an open domain (scene.outflow), cumulative
         self.n_outflow = int(outflow0)
         self.y_out = outside_level(cfg)
-        #: the level whose crossing triggers the removal (open domain), else -inf
-        self.y_leave = self.y_out if cfg.scene.outflow else -np.inf
         #: (name, first id, end id, remove_tb) of each named boundary (scene.named_id_ranges)
         self.named = named_id_ranges(cfg)
         #: the gates among them (remove_tb > 0): (t_b, first id, end id)

@@ -87,15 +87,9 @@ def pair_row(i, a, nl, kc, w0, flags):
     want_w = (not continuity) or (flags.mirror and kind[i] != 0)
     sums = flags.fuse and kind[i] == 0
     moment = flags.fuse and flags.corr
-    mxx = 0.0
-    myy = 0.0
-    mxy = 0.0
-    rxx = 0.0
-    rxy = 0.0
-    ryx = 0.0
-    ryy = 0.0
-    vix = v[i, 0]
-    viy = v[i, 1]
+    mxx, myy, mxy = 0.0, 0.0, 0.0
+    rxx, rxy, ryx, ryy = 0.0, 0.0, 0.0, 0.0
+    vix, viy = v[i, 0], v[i, 1]
     for k in range(offsets[i], offsets[i + 1]):
         j = nbr[k]
         dx = x[i, 0] - x[j, 0]

@@ -59,6 +59,13 @@ def test_a_run_without_an_output_path_writes_a_temporary_file():
     assert len(result.snapshots) >= 2 and result.path.endswith("run.h5")
 
 
+def test_a_key_under_its_old_name_is_read_with_a_warning():
+    with pytest.warns(FutureWarning, match="scene.contact_damping is now contact.damping"):
+        result = psph.run({"sph": {"d": 4e-3}, "scene": {"contact_damping": 0.25},
+                           "time": {"tb_end": 0.02}})
+    assert result.config.contact.damping == 0.25
+
+
 def test_bad_input_raises_before_any_work(tmp_path):
     with pytest.raises(ConfigError, match="did you mean sph.cs"):
         psph.run(None, set={"sph.sc": 30.0})

@@ -95,7 +95,7 @@ class Physics:
         The kernel, the density treatment, the stress model, the boundary particles' stress
         and the wall faces.
     body_forces : list of Component
-        Extra accelerations (side-wall friction, wall damping), in order.
+        Extra accelerations (the contact law, side-wall friction), in step order.
     """
 
     def __init__(self, cfg):
