@@ -22,6 +22,7 @@ the lone grains' law (:func:`contact_reaction`), the same law evaluated on the w
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numba as nb
 
@@ -70,6 +71,16 @@ RENAMED = {
 }
 
 
+class Law(NamedTuple):
+    """The contact law's constants: mu_c and K_f of the friction, the dashpot's rate
+    zeta_c Cs / d (the rate at which a contact is loaded) and K_d."""
+
+    friction: float
+    friction_neighbours: int
+    rate: float
+    damping_neighbours: int
+
+
 @nb.njit(cache=True, inline="always")
 def relative_velocity(i, v, offsets, nbr, fw):
     """u_i less the mean velocity of the list entries of ``i`` inside h (``fw`` non-zero),
@@ -94,8 +105,8 @@ def contact_law(fx, fy, ux, uy, law, nnb, dt):
     """The contact acceleration (a_x, a_y) of a grain with ``nnb`` granular neighbours,
     pushed with f = (fx, fy) per unit mass while it moves at u = (ux, uy) relative to what
     pushes it: the normal dashpot of D30 where ``nnb`` <= K_d, plus the Coulomb friction of
-    D27/D28 where ``nnb`` <= K_f (module docstring); (0, 0) where f is zero.  ``law`` =
-    (mu_c, K_f, zeta_c Cs/d, K_d)."""
+    D27/D28 where ``nnb`` <= K_f (module docstring); (0, 0) where f is zero.  ``law`` is a
+    :class:`Law` (or the same four values as a tuple)."""
     mu, most_f, rate, most_d = law
     f = math.sqrt(fx * fx + fy * fy)
     if f == 0.0:
@@ -201,11 +212,10 @@ class Contact(Component):
     def accepts(cls, cfg) -> bool:
         return cfg.contact.friction > 0.0 or cfg.contact.damping > 0.0
 
-    def params(self, cfg) -> tuple:
-        # (mu_c, K_f, zeta_c Cs / d, K_d): the rate at which a contact is loaded (D30)
+    def params(self, cfg) -> Law:
         co = cfg.contact
-        return (co.friction, co.friction_neighbours, co.damping * cfg.sph.cs / cfg.sph.d,
-                co.damping_neighbours)
+        return Law(co.friction, co.friction_neighbours, co.damping * cfg.sph.cs / cfg.sph.d,
+                   co.damping_neighbours)
 
     def apply(self, st) -> None:
         """The contact law of the owned grains with few neighbours into ``st.accd``."""
