@@ -1,10 +1,13 @@
-"""The paper's combined kernel: (13) for interpolation (density), (14) for gradients.
+"""The paper's combined kernel: (13) for interpolation (density), (14) for gradients; and
+the Wendland C2 kernel (beyond the paper, D31) for both.
 
-Both have compact support r <= h (q = r/h <= 1).  The constants are selectable:
+All have compact support r <= h (q = r/h <= 1).  The constants are selectable:
 
 - ``"normalised"``: C_f = 1/h^2 and C_g = 10/(pi h^2), so each kernel integrates to 1 in 2-D;
 - ``"paper"``: C_f = 10/(3 pi h^2) and C_g = 22/(pi h^2) as printed (integrals 10/(3 pi)
-  ~ 1.061 and 2.2).
+  ~ 1.061 and 2.2);
+- ``"wendland_c2"``: W = C_w (1 - q)^4 (1 + 4q), C_w = 7/(pi h^2) (Wendland 1995, the 2-D
+  normalisation), for interpolation and, by its derivative, for gradients.
 
 All functions here are pure and compiled with numba; see docs/model.md, section "Kernels".
 """
@@ -21,6 +24,8 @@ class GradientKernel(IntEnum):
 
     PAPER = 0
     INTERPOLATION = 1
+    #: the Wendland C2 kernel and its derivative, for interpolation and gradients alike (D31)
+    WENDLAND = 2
 
 
 #: a = 4 - 12/pi of (13).
@@ -34,8 +39,8 @@ def kernel_constants(h: float, variant: str) -> tuple[float, float]:
     ----------
     h : float
         Smoothing length (support radius), m.
-    variant : {"normalised", "paper"}
-        Which constants to use.
+    variant : {"normalised", "paper", "wendland_c2"}
+        Which constants to use (the Wendland kernel's C_w twice).
 
     Returns
     -------
@@ -46,6 +51,8 @@ def kernel_constants(h: float, variant: str) -> tuple[float, float]:
         return 1.0 / h**2, 10.0 / (math.pi * h**2)
     if variant == "paper":
         return 10.0 / (3.0 * math.pi * h**2), 22.0 / (math.pi * h**2)
+    if variant == "wendland_c2":
+        return 7.0 / (math.pi * h**2), 7.0 / (math.pi * h**2)
     raise ValueError(f"unknown kernel variant {variant!r}")
 
 
@@ -108,8 +115,40 @@ def fw_f_q2(q2, cf_h2):
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
+def w_wendland(r, h, cw):
+    """Wendland C2 kernel (D31): C_w (1 - q)^4 (1 + 4q) for q = r/h <= 1, else 0."""
+    q = r / h
+    if q >= 1.0:
+        return 0.0
+    t = 1.0 - q
+    return cw * t * t * t * t * (1.0 + 4.0 * q)
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def fw_wendland(r, h, cw):
+    """W'(r)/r of the Wendland C2 kernel: -20 (C_w/h^2) (1 - q)^3 for q = r/h <= 1, else 0
+    (dW/dr = -20 C_w q (1 - q)^3 / h, so no division by r is left)."""
+    q = r / h
+    if q >= 1.0:
+        return 0.0
+    t = 1.0 - q
+    return -20.0 * cw / (h * h) * t * t * t
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def w_of(r, h, cf, form):
+    """The interpolation kernel of the kernel ``form``: Wendland's for
+    :attr:`GradientKernel.WENDLAND`, else (13)."""
+    if form == GradientKernel.WENDLAND:
+        return w_wendland(r, h, cf)
+    return w_f(r, h, cf)
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
 def dw(r, h, c, form):
     """Radial derivative of the gradient kernel ``form`` (:class:`GradientKernel`)."""
     if form == GradientKernel.PAPER:
         return dw_g(r, h, c)
+    if form == GradientKernel.WENDLAND:
+        return fw_wendland(r, h, c) * r
     return dw_f(r, h, c)

@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .kernels import GradientKernel, dw, fw_f_q2, w_f, w_f_q2
+from .kernels import GradientKernel, dw, fw_f_q2, fw_wendland, w_f, w_f_q2, w_of, w_wendland
 
 
 class Momentum(NamedTuple):
@@ -66,6 +66,10 @@ def kernel_pair(r2, kc, want_w):
         q2 = r2 * inv_h2
         f = fw_f_q2(q2, cg_h2)
         wk = w_f_q2(q2, cf) if want_w else 0.0
+    elif gk == GradientKernel.WENDLAND:
+        r = math.sqrt(r2)
+        f = fw_wendland(r, h, cg)
+        wk = w_wendland(r, h, cf) if want_w else 0.0
     else:
         r = math.sqrt(r2)
         f = dw(r, h, cg, gk) / r
@@ -158,7 +162,7 @@ def pair_pass(n, rows, a, nl, kp, flags):
     inv_h2 = 1.0 / h2
     kc = (h, kp.cf, kp.cg, kp.gradient, kp.gradient == GradientKernel.INTERPOLATION, h2,
           inv_h2, kp.cg * inv_h2)
-    w0 = w_f(0.0, h, kp.cf)
+    w0 = w_of(0.0, h, kp.cf, kp.gradient)
     ordered = len(rows) == 0
     grad, minv = a.grad, a.minv
     for r in range(n):

@@ -17,8 +17,9 @@ import numpy as np
 
 from . import geometry
 from .domain import floor_columns, side_wall_rows
-from .kernels import kernel_constants, w_f
+from .kernels import GradientKernel, kernel_constants, w_of
 from .physics import model_class
+from .physics.kernel import kernel_form
 
 if TYPE_CHECKING:
     from .config import Config
@@ -75,13 +76,15 @@ def lattice_points(nx: int, ny: int, d: float, lattice: str,
     return np.column_stack([px.ravel(), py.ravel()]).astype(np.float64)
 
 
-def lattice_kernel_sum(h: float, d: float, cf: float, lattice: str) -> float:
-    """Sum of W_f over an infinite lattice around one site, self included (1/m^2)."""
+def lattice_kernel_sum(h: float, d: float, cf: float, lattice: str,
+                       form: int = GradientKernel.INTERPOLATION) -> float:
+    """Sum of the interpolation kernel of ``form`` (W_f of (13), or Wendland's) over an
+    infinite lattice around one site, self included (1/m^2)."""
     k = int(math.ceil(h / d)) + 2
     pts = lattice_points(2 * k + 1, 2 * k + 1, d, lattice)
     mid = pts[np.argmin(np.hypot(*(pts - pts.mean(axis=0)).T))]
     r = np.hypot(*(pts - mid).T)
-    return float(sum(w_f(float(ri), h, cf) for ri in r))
+    return float(sum(w_of(float(ri), h, cf, form) for ri in r))
 
 
 def initial_k0(cfg: Config) -> float:
@@ -295,7 +298,7 @@ def build(cfg: Config) -> Scene:
     col, q_col, mat = granular_points(cfg, bnd)
 
     cf, _ = kernel_constants(cfg.h, cfg.sph.kernel)
-    mass = cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, sc.lattice)
+    mass = cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, sc.lattice, kernel_form(cfg))
 
     pos = np.concatenate([col, bnd])
     n = pos.shape[0]
