@@ -31,12 +31,9 @@ from .decomposition import Distributor
 from .diagnostics import outside_level
 from .neighbours import NeighbourList
 from .particles import Particles
-from .pipeline import STAGES, Pass, StepState
+from .pipeline import Pass, StepState
 from .scene import named_id_ranges
 from .physics import Physics
-
-#: the stages of the step before its integration: the accelerations
-FORCE_STAGES = STAGES[:-1]
 
 PHASES = ("neighbours", "density", "correction", "stress", "acceleration", "integrate",
           "halo", "migrate", "diagnostics", "output")
@@ -308,10 +305,6 @@ class Simulation:
         self.st.grow()
         return self.st.accd
 
-    @property
-    def _ghosts_stale(self) -> bool:
-        return self.st.ghosts_stale
-
     def velocity_gradient(self) -> np.ndarray:
         """The velocity gradient L of the current state, (n, 4), by the step's own strain-rate
         pass (its gradient correction and the walls' velocity, D26), into a new array: for
@@ -336,12 +329,6 @@ class Simulation:
         if self.st.ghosts_stale:
             self.dist.refresh_halo(self.parts)
             self.st.ghosts_stale = False
-
-    def compute_forces(self) -> None:
-        """All SPH passes of a step up to the accelerations of the owned particles: the
-        scheme's passes before its integration."""
-        self.st.dt = self.dt
-        self.scheme.run(self.st, FORCE_STAGES)
 
     def momentum_pass(self, fw: np.ndarray, acc: np.ndarray, once: bool = True) -> None:
         """The momentum equation (18) of the owned particles into ``acc``, over the list

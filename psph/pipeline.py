@@ -1,8 +1,8 @@
-"""The step as a declared pipeline (docs/architecture.md, "The step").
+"""The step as a declared pipeline (docs/architecture.md, "One step").
 
 Each numba pass of a step is wrapped in a :class:`Pass` that names its stage and the fields
 and buffers it reads and writes.  A :class:`Scheme` is the ordered list of a run's passes,
-assembled from the configuration's components (:func:`psph.physics.scheme`); it is checked
+assembled from the configuration's components (:func:`psph.schemes.paper`); it is checked
 when it is built: a pass that reads a name before any pass writes it (or before the step
 holds it, :data:`INPUTS`) is refused with :class:`SchemeError`.  A step is then a loop over
 the list (:meth:`Scheme.run`), each pass receiving the explicit :class:`StepState`.
@@ -78,8 +78,7 @@ class StepState:
         The pair-once sweep's partial sums (n, 4) and the damping applied to both Verlet
         levels (n, 2), grown with the particles.
     report : dict
-        Values the passes return: the integrator's ``vmax``, ``dmax``, ``hits``; the
-        contact laws' counts.
+        Values the passes return: the integrator's ``vmax``, ``dmax`` and ``hits``.
     """
 
     parts: object
@@ -172,13 +171,12 @@ class Scheme:
         self.passes = tuple(passes)
         check(name, self.passes)
 
-    def run(self, state: StepState, stages=STAGES) -> None:
-        """Run the passes of ``stages`` in order, each one's time charged to its phase."""
+    def run(self, state: StepState) -> None:
+        """Run the passes in order, each one's time charged to its phase."""
         lap = state.timers.lap
         for ps in self.passes:
-            if ps.stage in stages:
-                ps.run(state)
-                lap(ps.phase)
+            ps.run(state)
+            lap(ps.phase)
 
     def table(self) -> str:
         """The pipeline as a markdown table: pass, stage, reads, writes, what it computes."""

@@ -1,7 +1,7 @@
 """The discretisations as pipelines of declared passes (:mod:`psph.pipeline`).
 
-``sph.scheme = "paper"``: Potapov & Reshetnikova's (2019) discretisation (docs/model.md,
-"Discrete"): the combined kernel's sums over Verlet lists, the stress model's local update,
+The paper's scheme, Potapov & Reshetnikova's (2019) discretisation (docs/model.md,
+"Discrete"), the only one so far: the combined kernel's sums over Verlet lists, the stress model's local update,
 the momentum equation (18) with Monaghan's viscosity, the body forces and contact laws the
 scene chooses, and the two-level Verlet scheme.  :func:`paper` assembles it from the
 configuration's components; each component contributes its own declared passes
@@ -12,10 +12,6 @@ from __future__ import annotations
 from . import operators as ops
 from .neighbours import NO_ROWS
 from .pipeline import Pass, Scheme
-
-#: the scheme names ``sph.scheme`` takes, with what each is
-SCHEMES = {"paper": "the paper's discretisation (combined kernel of support 1.1 d)"}
-
 
 def _pair_rows(st, n, rows, kp, flags) -> None:
     """:func:`psph.operators.pair_pass` over the ``n`` rows ``rows`` (the first ``n`` in

@@ -216,10 +216,10 @@ def test_ghosts_left_stale_by_a_step_are_the_owners_state_after_sync():
     stale = 0
     for _ in range(40):
         sim.step()
-        stale += sim._ghosts_stale
+        stale += sim.st.ghosts_stale
     assert stale > 0
     sim.sync()
-    assert not sim._ghosts_stale
+    assert not sim.st.ghosts_stale
     p = sim.parts
     owners = by_id(dist, p)
     owners = dist.comm.bcast(owners if dist.rank == 0 else None)
