@@ -151,13 +151,13 @@ class Result:
 
 def _layers(scene, overrides):
     """(path, data, override strings) for :func:`psph.config.load`."""
-    from .cli import DEFAULT_SCENE
+    from .cli import default_scene
     if isinstance(overrides, dict):
         sets = [f"{k}={_toml_value(v)}" for k, v in overrides.items()]
     else:
         sets = list(overrides or ())
     if scene is None:
-        return None, DEFAULT_SCENE, sets
+        return None, default_scene(sets), sets
     if isinstance(scene, dict):
         return None, scene, sets
     if isinstance(scene, (str, os.PathLike)):

@@ -24,6 +24,21 @@ DEFAULT_SCENE = {
 }
 
 
+def default_scene(overrides=()) -> dict:
+    """The built-in default scene for the scheme that the ``section.key=value`` strings
+    ``overrides`` choose: :data:`DEFAULT_SCENE` for the paper's; without D29 for the
+    full-stress scheme (D32), which has no per-grain laws."""
+    scheme = "paper"
+    for text in overrides:
+        name, _, value = text.partition("=")
+        if name.strip() == "sph.scheme":
+            scheme = value.strip().strip("\"'")
+    if scheme == "paper":
+        return DEFAULT_SCENE
+    return {"sph": {k: v for k, v in DEFAULT_SCENE["sph"].items() if k != "nonaffine_visc"},
+            "time": dict(DEFAULT_SCENE["time"])}
+
+
 def free_name(path: str) -> str:
     """``path`` if it does not exist, else the first free ``stem-N.h5`` beside it."""
     if not os.path.exists(path):
@@ -155,7 +170,8 @@ def load_input(args, lead: bool):
         else:
             if args.snapshot is not None:
                 raise ConfigError("--snapshot goes with --restart")
-            cfg = load(args.scene, args.overrides, data=None if args.scene else DEFAULT_SCENE)
+            cfg = load(args.scene, args.overrides,
+                       data=None if args.scene else default_scene(args.overrides))
     except (ConfigError, OutputExists, OSError) as exc:
         if lead:
             print(f"psph: error: {exc}", file=sys.stderr)

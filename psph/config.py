@@ -85,6 +85,13 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
     },
     "sph": {
         "d": Key(0.78e-3, float, "m", "particle diameter = initial spacing", positive),
+        "scheme": Key("paper", str, "-",
+                      "discretisation: the paper's (its combined kernel at h = 1.1 d, the "
+                      "lattice-calibrated mass, D3) or 'full_stress', the field's "
+                      "full-stress SPH (Wendland C2 at h = 2.6 d, mass rho0 per unit area, "
+                      "no density floor, no per-grain laws; docs/model.md D32): the scheme "
+                      "sets the defaults of the keys in SCHEME_PRESETS that a scene leaves "
+                      "out", None, ("paper", "full_stress")),
         "h_over_d": Key(1.1, float, "-", "smoothing length h = a_s d (support radius)",
                         lambda v: None if 1.0 < v <= 3.0 else "must lie in (1, 3]"),
         "cs": Key(600.0, float, "m/s", "sound speed Cs; B = rho0 Cs^2", positive),
@@ -141,6 +148,20 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                          "need more is refused before any allocation (0: this machine's)",
                          nonneg),
     },
+}
+
+
+#: sph.scheme -> the defaults it sets, "section.key" -> value, for every key that no scene
+#: file, data or override gives (docs/config.md; D32).  The full-stress scheme's per-grain
+#: laws are off: its kernel keeps a grain's neighbours, which those laws stood in for.
+SCHEME_PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "full_stress": {"sph.kernel": "wendland_c2", "sph.h_over_d": 2.6, "scene.wall_layers": 3,
+                    "sph.density_floor": False, "sph.pressure_dissipation": True,
+                    "sph.deviator_dissipation": 0.01, "sph.cfl": 0.4,
+                    "scene.wall_stress": "extrapolated",
+                    "contact.friction": 0.0,
+                    "contact.damping": 0.0, "sph.nonaffine_visc": 0.0},
 }
 
 
@@ -364,7 +385,7 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
     """
     values = {s: {k: spec.default for k, spec in keys.items()} for s, keys in SCHEMA.items()}
     layers = _layers(path, overrides, data, data_source)
-    explicit = set()
+    explicit, given = set(), set()
     #: one warning line per renamed or removed key given (psph.physics.RENAMED, REMOVED)
     moved: list[str] = []
     tables = {"boundary": (), "body": ()}
@@ -373,7 +394,11 @@ def load(path: str | None = None, overrides: list[str] | tuple = (),
             if sec in tables:
                 tables[sec] = _tables(source, sec, keys)
                 continue
-            _apply(source, sec, keys, values, explicit, moved)
+            _apply(source, sec, keys, values, explicit, moved, given)
+    for name, value in SCHEME_PRESETS[values["sph"]["scheme"]].items():
+        if name not in given:
+            ksec, key = name.split(".", 1)
+            values[ksec][key] = value
     if values["sph"]["gradient_correction"] == "auto":
         # resolved here, so that the run file records the choice made
         values["sph"]["gradient_correction"] = \
@@ -425,9 +450,11 @@ def _tables(source: str, sec: str, keys) -> list:
     return [(source, k, t) for k, t in enumerate(keys)]
 
 
-def _apply(source: str, sec: str, keys, values: dict, explicit: set, moved: list) -> None:
+def _apply(source: str, sec: str, keys, values: dict, explicit: set, moved: list,
+           given: set) -> None:
     """Apply one section of a layer to ``values``, each key checked and coerced; note the
-    keys a user gave in ``explicit`` and the renamed ones in ``moved``."""
+    keys a user gave in ``explicit``, every key a layer gave in ``given`` and the renamed
+    ones in ``moved``."""
     if sec not in SCHEMA:
         raise ConfigError(f"{source}: unknown section [{sec}]"
                           f"{did_you_mean(sec, [*SCHEMA, 'boundary', 'body'])} "
@@ -444,6 +471,7 @@ def _apply(source: str, sec: str, keys, values: dict, explicit: set, moved: list
                               f"{did_you_mean(key, SCHEMA[sec], sec)} "
                               f"(known: {', '.join(SCHEMA[sec])})")
         values[ksec][key] = _coerce(source, ksec, key, SCHEMA[ksec][key], value)
+        given.add(name)
         if source != "data":
             explicit.add(name)
 
@@ -479,6 +507,10 @@ def _check_consistency(cfg: Config, source: str) -> None:
     if d > min(sc.length, sc.height) / 8:
         raise ConfigError(f"{source}: sph.d = {d!r}: must be at most 1/8 of the column's "
                           f"smaller side ({min(sc.length, sc.height)!r} m) to resolve it")
+    if cfg.sph.scheme == "full_stress" and cfg.sph.density != "continuity":
+        raise ConfigError(f"{source}: sph.density = {cfg.sph.density!r}: the full-stress "
+                          f"scheme (sph.scheme) integrates the continuity equation; use "
+                          f"\"continuity\"")
     if sc.periodic_x and sorted(sc.walls) != ["floor"]:
         raise ConfigError(f"{source}: scene.walls = {sc.walls!r}: a periodic x "
                           f"(scene.periodic_x) has no side walls: use [\"floor\"]")

@@ -98,6 +98,11 @@ FIELDS: dict[str, Field] = {f.name: f for f in [
           migrate=True, init_from="x"),
     Field("drho", "float64", 0, "kg/m^3/s", "density rate of the continuity equation (1)",
           needed_by="sph.density = \"continuity\""),
+    Field("drhod", "float64", 0, "kg/m^3/s", "density rate of the Riemann solver's pressure "
+          "dissipation (D33), a forward-Euler step on both Verlet levels",
+          needed_by="sph.pressure_dissipation"),
+    Field("dsd", "float64", 3, "Pa/s", "deviator rate of the stress dissipation (D33), "
+          "a forward-Euler step", needed_by="sph.pressure_dissipation"),
     Field("vol", "float64", 0, "m^2", "S = m / rho"),
     Field("minv", "float64", 3, "-", "inverse moment matrix (xx, yy, xy) of the gradient "
           "correction; the identity without it", fill=(1.0, 1.0, 0.0)),

@@ -3,7 +3,7 @@ that ties neighbours, the physics components, halo exchange and migration togeth
 
 One step (docs/model.md, "Time stepping"; docs/architecture.md, "One step"):
 
-1. the scheme's declared passes in order (:mod:`psph.pipeline`, :func:`psph.schemes.paper`):
+1. the scheme's declared passes in order (:mod:`psph.pipeline`, :func:`psph.schemes.build`):
    the kernel values and density (its first pass also finishes the ghosts' refresh), the
    stress model, the walls, the momentum equation and the body forces and contact law for
    the owned granular particles, then the Verlet update of the owned granular particles
@@ -126,11 +126,11 @@ def momentum_record(cfg: Config) -> ops.Momentum:
 
 
 def step_scheme(cfg: Config, physics: Physics | None = None):
-    """The step of ``cfg`` as its checked pipeline of passes (:func:`psph.schemes.paper`),
+    """The step of ``cfg`` as its checked pipeline of passes (:func:`psph.schemes.build`),
     with the components ``physics`` (built from ``cfg`` when not given)."""
     ph = Physics(cfg) if physics is None else physics
     y_leave = outside_level(cfg) if cfg.scene.outflow else -np.inf
-    return schemes.paper(cfg, ph, momentum_record(cfg),
+    return schemes.build(cfg, ph, momentum_record(cfg),
                          lambda damping: verlet_pass(ph.faces.prm, y_leave, damping))
 
 

@@ -27,6 +27,8 @@ class Arrays(NamedTuple):
     rho: np.ndarray
     rhop: np.ndarray
     drho: np.ndarray
+    drhod: np.ndarray
+    dsd: np.ndarray
     p: np.ndarray
     s: np.ndarray
     vol: np.ndarray

@@ -2,7 +2,7 @@
 
 Each numba pass of a step is wrapped in a :class:`Pass` that names its stage and the fields
 and buffers it reads and writes.  A :class:`Scheme` is the ordered list of a run's passes,
-assembled from the configuration's components (:func:`psph.schemes.paper`); it is checked
+assembled from the configuration's components (:func:`psph.schemes.build`); it is checked
 when it is built: a pass that reads a name before any pass writes it (or before the step
 holds it, :data:`INPUTS`) is refused with :class:`SchemeError`.  A step is then a loop over
 the list (:meth:`Scheme.run`), each pass receiving the explicit :class:`StepState`.

@@ -87,6 +87,23 @@ def lattice_kernel_sum(h: float, d: float, cf: float, lattice: str,
     return float(sum(w_of(float(ri), h, cf, form) for ri in r))
 
 
+def cell_area(d: float, lattice: str) -> float:
+    """Area of one lattice site: d^2 (square), d^2 sqrt(3)/2 (hexagonal), m^2."""
+    return d * d * (1.0 if lattice == "square" else math.sqrt(3.0) / 2.0)
+
+
+def particle_mass(cfg: Config) -> float:
+    """Mass per unit thickness of every particle, kg/m: rho0 over the lattice sum of the
+    interpolation kernel for the paper's scheme (summation density is rho0 on the lattice,
+    D3); rho0 times the lattice site's area for the full-stress scheme, whose mass per unit
+    area is rho0 whatever d (D32)."""
+    d, lattice = cfg.sph.d, cfg.scene.lattice
+    if cfg.sph.scheme == "full_stress":
+        return cfg.rho0 * cell_area(d, lattice)
+    cf, _ = kernel_constants(cfg.h, cfg.sph.kernel)
+    return cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, lattice, kernel_form(cfg))
+
+
 def initial_k0(cfg: Config) -> float:
     """k0 of the initial stress: ``material.k0`` for a stress model that holds a static
     shear stress, else 1 (an isotropic start; a stationary deviator holds no static shear)."""
@@ -111,8 +128,19 @@ def overburden(cfg: Config, pos: np.ndarray) -> np.ndarray:
     inside = (pos[:, 0] > -sc.wall_layers * d - 1e-12) & \
              (pos[:, 0] < sc.length + sc.wall_layers * d + 1e-12)
     # on a slope the column's weight loads the floor with its normal component g cos(theta)
-    return np.where(inside, cfg.rho0 * -cfg.gravity[1] * np.clip(sc.height - pos[:, 1], 0.0, None),
-                    0.0)
+    return np.where(inside, cfg.rho0 * -cfg.gravity[1] * np.clip(column_top(cfg) - pos[:, 1],
+                                                                 0.0, None), 0.0)
+
+
+def column_top(cfg: Config) -> float:
+    """Top of the column's material, m: H0 for the paper's scheme; for the full-stress scheme
+    the top of its lattice's rows, ny times the row spacing (within half a row of H0), so that
+    the initial stress is the weight of the particles above (D32)."""
+    sc = cfg.scene
+    if cfg.sph.scheme != "full_stress":
+        return sc.height
+    row = cell_area(cfg.sph.d, sc.lattice) / cfg.sph.d
+    return max(1, round(sc.height / row)) * row
 
 
 def initial_density(cfg: Config, pos: np.ndarray, q: np.ndarray | None = None) -> np.ndarray:
@@ -150,10 +178,7 @@ def column_points(cfg: Config) -> np.ndarray:
     """The granular column's particles on its lattice, shape (n, 2)."""
     sc, d = cfg.scene, cfg.sph.d
     nx = max(1, round(sc.length / d))
-    if sc.lattice == "square":
-        ny = max(1, round(sc.height / d))
-    else:
-        ny = max(1, round(sc.height / (d * math.sqrt(3.0) / 2.0)))
+    ny = max(1, round(sc.height / (cell_area(d, sc.lattice) / d)))
     return lattice_points(nx, ny, d, sc.lattice, sc.periodic_x)
 
 
@@ -297,8 +322,7 @@ def build(cfg: Config) -> Scene:
     bnd = np.concatenate([walls, *named_points(cfg, walls)])
     col, q_col, mat = granular_points(cfg, bnd)
 
-    cf, _ = kernel_constants(cfg.h, cfg.sph.kernel)
-    mass = cfg.rho0 / lattice_kernel_sum(cfg.h, d, cf, sc.lattice, kernel_form(cfg))
+    mass = particle_mass(cfg)
 
     pos = np.concatenate([col, bnd])
     n = pos.shape[0]

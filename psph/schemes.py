@@ -1,11 +1,14 @@
 """The discretisations as pipelines of declared passes (:mod:`psph.pipeline`).
 
-The paper's scheme, Potapov & Reshetnikova's (2019) discretisation (docs/model.md,
-"Discrete"), the only one so far: the combined kernel's sums over Verlet lists, the stress model's local update,
-the momentum equation (18) with Monaghan's viscosity, the body forces and contact laws the
-scene chooses, and the two-level Verlet scheme.  :func:`paper` assembles it from the
-configuration's components; each component contributes its own declared passes
-(``Component.passes``), the discretisation's own passes are here.
+Two schemes (``sph.scheme``): the paper's, Potapov & Reshetnikova's (2019) discretisation
+(docs/model.md, "Discrete": the combined kernel's sums over Verlet lists, the stress model's
+local update, the momentum equation (18) with Monaghan's viscosity, the body forces and contact
+laws the scene chooses, and the two-level Verlet scheme), and the full-stress scheme (D32),
+the same pipeline with Wendland's kernel, the stress dissipation D33 (its deviator pass here)
+and the walls that carry the grains' stress (D34), and without the per-grain laws, all chosen
+through the configuration's presets.  :func:`build` assembles either from the configuration's
+components; each component contributes its own declared passes (``Component.passes``), the
+discretisation's own passes are here.
 """
 from __future__ import annotations
 
@@ -55,7 +58,8 @@ def kernel_density_pass(physics, flags: ops.PairFlags) -> Pass:
     reads = ("x", "v", "m", "kind", "lists") + (("rho", "v_wall") if cont else ())
     writes = ("fw", "nnb") + (("w",) if flags.mirror or not cont else ())
     if cont:
-        writes += ("drho", "vol", "p")
+        writes += ("drho", "vol", "p") + (("drhod",) if flags.diffusion else ()) \
+            + (("dsd",) if flags.deviator > 0.0 else ())
     else:
         writes += ("rho",)
     if flags.fuse:
@@ -101,6 +105,18 @@ def gradient_pass(corr: bool) -> Pass:
                 + (("minv",) if corr else ()), ("grad",), run, "L = sum_j S_j u_ji (x) grad W_ij M_i^-1 (12)", "stress")
 
 
+def deviator_dissipation_pass() -> Pass:
+    """The stress dissipation's step of the deviator (D33), before the stress model's
+    update, so that its return or cap applies to the sum."""
+
+    def run(st) -> None:
+        p = st.parts
+        ops.add_deviator_rate(p.n, p.kind, p.s, p.dsd, st.dt)
+
+    return Pass("deviator dissipation", "local", ("kind", "s", "dsd", "dt"), ("s",), run,
+                "s += dt zeta c sum_j S_j (s_j - s_i) (-W'_ij) (D33)", "stress")
+
+
 def momentum_pass(mp: ops.Momentum) -> Pass:
     """The momentum equation (18) of the owned particles, each pair visited once
     (:func:`psph.operators.momentum`)."""
@@ -122,16 +138,19 @@ def momentum_pass(mp: ops.Momentum) -> Pass:
                 + (", the non-affine viscosity into accd (D29)" if damping else ""))
 
 
-def paper(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
-    """The paper's scheme for configuration ``cfg``, with its components ``physics`` (a
+def build(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
+    """The scheme ``cfg.sph.scheme`` for configuration ``cfg``, with its components ``physics`` (a
     :class:`psph.physics.Physics`), the momentum equation's record ``mp`` and the
     integrator's pass ``integrate(damping)`` (:func:`psph.integrator.verlet_pass`; damping:
     whether an earlier pass writes the damping ``accd``)."""
     cont = physics.density.continuity
     corr = cfg.sph.gradient_correction in ("strain", "all")
     walls = physics.wall_velocity
+    diss = cont and physics.density.dissipation
     flags = ops.PairFlags(cont, physics.wall_stress.needs_boundary_w or walls.needs_boundary_w,
-                          cont and not walls.sets_velocity, corr)
+                          cont and not walls.sets_velocity, corr,
+                          1.0 / physics.wave_speed() if diss else 0.0,
+                          physics.density.deviator_dissipation if diss else 0.0, *cfg.gravity, cfg.rho0)
     passes = [kernel_density_pass(physics, flags)]
     if not cont:
         passes.append(pressure_pass(physics))
@@ -140,6 +159,8 @@ def paper(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
     passes += walls.shear_passes()
     if not flags.fuse:
         passes.append(gradient_pass(corr))
+    if flags.deviator > 0.0:
+        passes.append(deviator_dissipation_pass())
     passes += physics.model.passes() + physics.wall_stress.passes()
     passes.append(momentum_pass(mp))
     passes += walls.rest_passes()
@@ -147,7 +168,7 @@ def paper(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
         passes += force.passes(written(passes))
     passes.append(integrate("accd" in written(passes)))
     passes += physics.density.passes()
-    return Scheme("paper", passes)
+    return Scheme(cfg.sph.scheme, passes)
 
 
 def written(passes) -> set:

@@ -153,3 +153,36 @@ def test_the_recommended_model_is_the_default_and_auto_picks_its_correction():
     paper = load(os.path.join(RUN_DIR, "paper_column.toml"))
     assert paper.material.model == "hypoplastic" and paper.sph.gradient_correction == "none"
     assert paper.material.deviator == "implicit"
+
+
+def test_the_full_stress_scheme_sets_its_defaults_and_a_given_key_wins(tmp_path):
+    """sph.scheme chooses the defaults of its discretisation (SCHEME_PRESETS); a key that the
+    scene or an override gives is kept; the resolved configuration reloads to the same
+    values (a restart's stored configuration is not re-preset)."""
+    paper = load()
+    assert (paper.sph.kernel, paper.sph.h_over_d, paper.scene.wall_layers) == \
+        ("normalised", 1.1, 2)
+    full = load(None, ["sph.scheme=\"full_stress\""])
+    assert (full.sph.kernel, full.sph.h_over_d, full.scene.wall_layers) == \
+        ("wendland_c2", 2.6, 3)
+    assert not full.sph.density_floor
+    assert full.contact.friction == 0.0 and full.contact.damping == 0.0
+    assert full.sph.nonaffine_visc == 0.0
+    mine = load(None, ["sph.scheme=\"full_stress\"", "sph.h_over_d=2.0",
+                       "contact.friction=0.3"])
+    assert mine.sph.h_over_d == 2.0 and mine.contact.friction == 0.3
+    assert mine.sph.kernel == "wendland_c2"
+    again = load(None, data=mine.as_dict())
+    assert again.as_dict() == mine.as_dict()
+
+
+def test_the_full_stress_scheme_refuses_summation_density():
+    with pytest.raises(ConfigError, match="sph.density = 'summation'.*continuity"):
+        load(None, ["sph.scheme=\"full_stress\"", "sph.density=\"summation\""])
+
+
+def test_the_default_scene_of_the_full_stress_scheme_has_no_per_grain_law():
+    from psph.cli import DEFAULT_SCENE, default_scene
+    assert default_scene([]) is DEFAULT_SCENE
+    cfg = load(None, ["sph.scheme=full_stress"], data=default_scene(["sph.scheme=full_stress"]))
+    assert cfg.sph.nonaffine_visc == 0.0 and cfg.sph.d == DEFAULT_SCENE["sph"]["d"]

@@ -309,3 +309,16 @@ def test_a_full_disk_stops_every_rank_with_one_line(small_disk, tmp_path):
     r = psph("--quiet", "--restart", str(copy), "--set", f"time.tb_end={tb + 0.1}", mpi=2)
     assert r.returncode == 0, r.stderr
     assert "psph: done at t_b" in r.stdout
+
+
+def test_restart_of_the_full_stress_scheme_is_bitwise(tmp_path):
+    # D32-D34: the scheme's state is what the paper's is (x, v, rho on both levels, s); its
+    # walls' pressure and the dissipation's rates are recomputed each step
+    ref = tmp_path / "full.h5"
+    r = psph(*SCENE, "--set", "sph.scheme=full_stress", "--output", str(ref))
+    assert r.returncode == 0, r.stderr
+    copy = tmp_path / "full-restarted.h5"
+    shutil.copy(ref, copy)
+    r = psph("--quiet", "--restart", str(copy), "--snapshot", "1")
+    assert r.returncode == 0, r.stderr
+    assert_same_run(ref, copy)

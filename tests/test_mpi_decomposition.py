@@ -288,3 +288,13 @@ def test_the_chute_scene_is_decomposition_independent():
     np.testing.assert_array_equal(got["id"][a], ref["id"][b])
     for f in fields:
         assert np.array_equal(got[f][a], ref[f][b]), f"{f} differs"
+
+
+@pytest.mark.mpi(min_size=2)
+def test_the_full_stress_scheme_is_decomposition_independent():
+    # D32-D34: the dissipation reads the ghosts' pressure and deviator, the walls their
+    # grains' pressure, in list order
+    dissipated, _ = _stepped_alike(
+        ["sph.scheme=full_stress"],
+        lambda ser: float(np.abs(ser.parts.dsd[:ser.parts.n_owned]).max()))
+    assert dissipated > 0.0

@@ -336,3 +336,43 @@ def test_the_non_affine_viscosity_conserves_momentum_and_never_adds_energy():
     # the gradient inflated (as at a lone pair with an ill-conditioned M): still no gain
     _, accd3 = _damping(x, v, 3.0 * grad)
     assert float((m[:, None] * accd3 * v).sum()) <= 0.0
+
+
+def dissipation_rate(x, p, gy=0.0, h_over_d=2.6):
+    """The Riemann dissipation's density rate (D33) of the cloud ``x`` at rest with the
+    pressures ``p``, gravity (0, gy), rho0 = 1, c = 1, the Wendland kernel."""
+    h = h_over_d * D
+    cw, _ = kernel_constants(h, "wendland_c2")
+    n = len(x)
+    nl = NeighbourList(h * 1.2)
+    nl.build(x, np.arange(n, dtype=np.int64))
+    drhod = np.zeros(n)
+    a = arrays(x=x, v=np.zeros((n, 2)), m=np.ones(n), kind=np.zeros(n, np.int8),
+               rho=np.ones(n), drho=np.zeros(n), drhod=drhod, nnb=np.zeros(n, np.int64),
+               vol=np.full(n, np.sqrt(3.0) / 2.0), p=p, grad=np.zeros((n, 4)),
+               minv=np.zeros((n, 3)))
+    nl.fw, nl.w = np.zeros(len(nl.nbr)), np.zeros(len(nl.nbr))
+    ops.pair_pass(n, ALL, a, lists(nl.offsets, nl.nbr, nl.fw, nl.w),
+                  KernelParams(h, cw, cw, 2), ops.PairFlags(True, False, False, False, 1.0, 0.0,
+                                                            0.0, gy, RHO0))
+    return drhod
+
+
+def test_riemann_dissipation_leaves_a_hydrostatic_pressure_alone_and_damps_alternating_rows():
+    """D33: P = -rho0 g y (hydrostatic) gives no rate anywhere, edges included; rows of
+    alternating pressure (the zero-force mode of the momentum sum) are pulled together: the
+    rate has the sign of the neighbours' excess."""
+    x = lattice_cloud(24, 24, D, "hex")
+    inner = interior(x, 3.0 * D)
+    g = 3.0
+    rate = dissipation_rate(x, RHO0 * g * (x[:, 1].max() - x[:, 1]), gy=-g)
+    assert np.abs(rate).max() < 1e-9 * g
+    rows = np.floor(x[:, 1] / (D * np.sqrt(3.0) / 2.0)).astype(int)
+    alt = np.where(rows % 2 == 0, 1.0, -1.0)
+    rate = dissipation_rate(x, alt)
+    assert np.all(rate[inner] * alt[inner] < 0.0)
+    # a linear pressure without gravity is diffused only where the support is cut (a
+    # free surface): the interior sees none, the top row is pulled towards the rows below
+    rate = dissipation_rate(x, -x[:, 1])
+    assert np.abs(rate[inner]).max() < 1e-9
+    assert np.all(rate[rows == rows.max()] > 0.0)

@@ -47,3 +47,25 @@ def test_k0_initial_stress(small_cfg):
     np.testing.assert_allclose(-p + s[:, 0], -k0 * q, rtol=1e-9, atol=1e-9)   # sigma_xx
     np.testing.assert_allclose(-p + s[:, 1], -q, rtol=1e-9, atol=1e-9)        # sigma_yy
     assert np.all(s[:, 2] == 0.0)
+
+
+def test_full_stress_mass_is_rho0_per_unit_area_and_its_column_starts_at_its_own_top(small_cfg):
+    """D32: the full-stress scheme's particles carry rho0 times their lattice site's area,
+    whatever d or h; its geostatic start is the weight of the rows above, to the lattice's
+    top (ny rows), not to H0."""
+    for lattice in ("hex", "square"):
+        cfg = small_cfg("sph.scheme=\"full_stress\"", f"scene.lattice=\"{lattice}\"")
+        sc = scene.build(cfg)
+        area = cfg.sph.d ** 2 * (1.0 if lattice == "square" else np.sqrt(3.0) / 2.0)
+        assert sc.mass == pytest.approx(cfg.rho0 * area, rel=1e-12)
+        g = sc.kind == scene.GRANULAR
+        x, rho = sc.values["x"][g], sc.values["rho"][g]
+        row = area / cfg.sph.d
+        top = scene.column_top(cfg)
+        assert top == pytest.approx(x[:, 1].max() + 0.5 * row, rel=1e-12)
+        assert abs(top - cfg.scene.height) <= 0.5 * row
+        p = cfg.rho0 * cfg.sph.cs ** 2 * (rho / cfg.rho0 - 1)
+        np.testing.assert_allclose(p, cfg.rho0 * cfg.scene.g * (top - x[:, 1]), rtol=1e-9)
+    paper = small_cfg()
+    assert scene.column_top(paper) == paper.scene.height
+    assert scene.build(paper).mass > 1.1 * paper.rho0 * paper.sph.d ** 2 * np.sqrt(3.0) / 2.0

@@ -143,3 +143,56 @@ def test_the_convergence_script_averages_the_draws_at_each_resolution():
     assert means[1]["connected se"] == pytest.approx(0.05 / np.sqrt(3))
     assert np.isnan(means[0]["connected se"])
     np.testing.assert_allclose(means[1]["profile"], 0.85)
+
+
+def test_the_full_stress_scheme_carries_a_layers_weight_in_its_stress(tmp_path):
+    # The geostatic test, against the analytic answer: a periodic 2 cm layer settled on a
+    # flat floor (d = 2 mm, to t_b 4) carries the weight above it, -sigma_yy = rho0 g depth,
+    # in every grain deeper than 3 d (median within 2 %, interquartile range under 4 %; the
+    # paper's scheme gives 0.74-0.77), the floor carries its weight within 1 %, and its mass
+    # per unit area is rho0 (D32-D34).
+    import geostatic
+    path = tmp_path / "layer.h5"
+    r = psph(*(a for o in geostatic.LAYER + ["sph.d=0.002", "time.tb_end=4",
+                                              "sph.scheme=full_stress"]
+               for a in ("--set", o)), "--output", str(path), "--quiet")
+    assert r.returncode == 0, r.stderr
+    ratio, floor, mass = geostatic.ratios(str(path))
+    q1, med, q3 = np.percentile(ratio, [25, 50, 75])
+    assert abs(med - 1.0) < 0.02 and q3 - q1 < 0.04, (q1, med, q3)
+    assert abs(floor - 1.0) < 0.01, floor
+    # 12 rows of d sqrt(3)/2 = 20.78 mm of material for H0 = 20 mm: rho0 per unit area
+    assert mass == pytest.approx(12 * np.sqrt(3.0) / 2.0 * 0.002 / 0.02, rel=1e-9)
+
+
+@pytest.mark.full
+def test_the_full_stress_scheme_collapses_and_comes_to_rest_without_per_grain_laws(tmp_path):
+    # The default scene (a = 0.5, mu(I)) with the full-stress scheme, whose per-grain laws
+    # are off, at d = L0/40 to t_b 6, three draws: the runout lies in the plane-strain band
+    # 0.65-1.25 (collapse-scaling.md: Staron & Hinch's DEM 1.25, Lagree et al.'s mu(I)
+    # continuum 1.1); the top is left intact (H/H0 > 0.95, Lube et al. 2005); E_k is below
+    # 1e-3 of its peak by t_b 6 and under 0.3 % of the grains lie outside the deposit.
+    import h5py
+    from psph.diagnostics import connected_deposit
+    from psph.io import complete_snapshots, read_diagnostics
+    d, L0, H0 = 2.5e-3, 0.1, 0.05
+    cmds, paths = [], []
+    for k, cs in enumerate(ensemble_cs(60.0)):
+        paths.append(tmp_path / f"full{k}.h5")
+        cmds.append([sys.executable, "-m", "psph", "--quiet", "--set", f"sph.d={d}",
+                     "--set", f"sph.cs={cs!r}", "--set", "output.snapshot_every_tb=6.0",
+                     "--set", "sph.scheme=full_stress", "--output", str(paths[-1])])
+    res = run_all(cmds, cwd=ROOT)
+    for r, path in zip(res, paths):
+        assert r.returncode == 0, r.stderr
+        with h5py.File(path, "r") as f:
+            rec = read_diagnostics(f)
+            last = f["snapshots"][complete_snapshots(f)[-1]]
+            x = last["x"][:][last["kind"][:] == 0]
+        keep = connected_deposit(x, d)
+        runout = (x[keep, 0].max() + 0.5 * d - L0) / L0
+        height = (x[keep, 1][x[keep, 0] - 0.5 * d < 0.025 * L0].max() + 0.5 * d) / H0
+        assert 0.65 <= runout <= 1.25, runout
+        assert height > 0.95, height
+        assert rec["Ek"][-1] / rec["Ek"].max() < 1e-3
+        assert np.count_nonzero(~keep) / len(x) < 0.003

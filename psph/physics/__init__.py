@@ -24,7 +24,8 @@ STRESS_MODELS: dict[str, tuple[type[StressModel], ...]] = {
 DENSITIES = {"continuity": density.Continuity, "summation": density.Summation}
 
 #: scene.wall_stress -> stress of the boundary particles.
-WALL_STRESSES = {"mirror": wall_stress.Mirror, "pressure": wall_stress.PressureOnly}
+WALL_STRESSES = {"mirror": wall_stress.Mirror, "pressure": wall_stress.PressureOnly,
+                 "extrapolated": wall_stress.Extrapolated}
 #: scene.wall_velocity -> the boundary particles' velocity in the shear terms.
 WALL_VELOCITIES = {"rest": wall_velocity.Rest, "no_slip": wall_velocity.NoSlip}
 

@@ -1,7 +1,13 @@
 """Stress of the boundary particles (D11): their own pressure (5) and either the Shepard
 average of the granular neighbours' deviators, so that a wall resists shear as the material
-does (``scene.wall_stress = "mirror"``, the default), or no deviator (``"pressure"``)."""
+does (``scene.wall_stress = "mirror"``, the default), or no deviator (``"pressure"``); or the
+grains' whole stress passed on (``"extrapolated"``, D34, after Adami, Hu & Adams 2012): the
+Shepard average of the grains' deviators and of their pressure with the hydrostatic
+difference to the wall particle, so that a wall carries what the grains next to it carry and
+holds no pressure of its own history."""
 from __future__ import annotations
+
+import numba as nb
 
 from ..keys import Key
 from ..operators import boundary_shepard, zero_boundary
@@ -11,9 +17,38 @@ from .component import Component
 KEYS = {
     "scene.wall_stress": Key("mirror", str, "-",
                              "stress of boundary particles: own pressure plus the granular "
-                             "neighbours' deviator ('mirror'), or pressure only", None,
-                             ("mirror", "pressure")),
+                             "neighbours' deviator ('mirror'), pressure only, or the grains' "
+                             "pressure and deviator passed on, the pressure extrapolated "
+                             "hydrostatically ('extrapolated', D34; the full-stress scheme's)",
+                             None,
+                             ("mirror", "pressure", "extrapolated")),
 }
+
+
+@nb.njit(cache=True)
+def extrapolated_pressure(n, kind, x, p, rho, vol, m, offsets, nbr, w, prm):
+    """P_w = max(0, sum_f W_wf (P_f + rho_f g . (x_w - x_f)) / sum_f W_wf) over the granular
+    neighbours f of every boundary particle w held (Adami et al. 2012, (27), a wall at rest),
+    then rho_w = rho0 (1 + P_w / B) and S_w = m_w / rho_w; P_w = 0, rho_w = rho0 with no
+    grain inside h.  ``prm`` = (g_x, g_y, rho0, B).  Only boundary rows are written and only
+    granular rows read, so every rank gives a wall particle the same values."""
+    gx, gy, rho0, b = prm
+    for i in range(n):
+        if kind[i] == 0:
+            continue
+        wsum = 0.0
+        acc = 0.0
+        for k in range(offsets[i], offsets[i + 1]):
+            j = nbr[k]
+            if kind[j] == 0 and w[k] != 0.0:
+                wk = w[k]
+                wsum += wk
+                acc += wk * (p[j] + rho[j] * (gx * (x[i, 0] - x[j, 0])
+                                              + gy * (x[i, 1] - x[j, 1])))
+        pw = max(acc / wsum, 0.0) if wsum > 0.0 else 0.0
+        p[i] = pw
+        rho[i] = rho0 * (1.0 + pw / b)
+        vol[i] = m[i] / rho[i]
 
 
 def mirror_pass(n, kind, s, offsets, nbr, w):
@@ -62,3 +97,29 @@ class PressureOnly(Component):
     def passes(self, *args) -> list[Pass]:
         return [Pass("wall stress", "local", ("kind",), ("s_wall",), self.apply,
                      "the boundary rows' s = 0 (D11)", "stress")]
+
+
+class Extrapolated(Component):
+    """``scene.wall_stress = "extrapolated"`` (D34): the grains' deviator (as ``"mirror"``)
+    and their pressure, extrapolated hydrostatically, on every boundary particle."""
+
+    name = "extrapolated wall stress"
+    KEYS = KEYS
+    uses = tuple(KEYS)
+    needs_boundary_w = True
+
+    def params(self, cfg) -> tuple:
+        return (*cfg.gravity, cfg.rho0, cfg.rho0 * cfg.sph.cs ** 2)
+
+    def apply(self, st) -> None:
+        """Set the boundary particles' deviator, pressure, density and volume."""
+        p, nl = st.parts, st.nlist
+        mirror_pass(p.n, p.kind, p.s, nl.offsets, nl.nbr, nl.w)
+        extrapolated_pressure(p.n, p.kind, p.x, p.p, p.rho, p.vol, p.m, nl.offsets, nl.nbr,
+                              nl.w, self.prm)
+
+    def passes(self, *args) -> list[Pass]:
+        return [Pass("wall stress", "pair", ("kind", "x", "s", "p", "rho", "m", "w"),
+                     ("s_wall", "p", "rho", "vol"), self.apply,
+                     "the boundary rows' s, P, rho and S from the grains' (D34, Adami et al. "
+                     "2012)", "stress")]

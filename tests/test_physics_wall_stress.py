@@ -1,0 +1,56 @@
+"""Walls that carry the grains' stress (psph.physics.wall_stress, D34): a boundary particle's
+pressure is its granular neighbours' extrapolated hydrostatically, its density and volume
+follow from it; with no grain near it carries nothing; it never pulls."""
+import numpy as np
+
+from psph.physics.wall_stress import extrapolated_pressure
+
+RHO0, B, G = 1700.0, 1700.0 * 60.0 ** 2, 9.81
+
+
+def rows_of(kind, x, reach):
+    """CSR lists (every pair closer than ``reach``) and Shepard weights 1 - r/reach."""
+    offsets, nbr, w = [0], [], []
+    for i in range(len(x)):
+        for j in range(len(x)):
+            r = np.hypot(*(x[i] - x[j]))
+            if j != i and r < reach:
+                nbr.append(j)
+                w.append(1.0 - r / reach)
+        offsets.append(len(nbr))
+    return np.array(offsets), np.array(nbr), np.array(w)
+
+
+def test_a_wall_under_a_hydrostatic_layer_carries_its_continuation_and_nothing_alone():
+    # grains at y = 0.5 ... 4.5 mm over x, a floor's particles at y = -0.5, -1.5 mm, and one
+    # boundary particle far off; grains' P = rho g (top - y), rho = rho0 (1 + P/B)
+    gx, gy = np.meshgrid(np.arange(6) * 1e-3, (np.arange(5) + 0.5) * 1e-3)
+    wx, wy = np.meshgrid(np.arange(6) * 1e-3, np.array([-0.5, -1.5]) * 1e-3)
+    x = np.vstack([np.column_stack([gx.ravel(), gy.ravel()]),
+                   np.column_stack([wx.ravel(), wy.ravel()]), [[0.5, 0.5]]])
+    n_g = gx.size
+    kind = np.ones(len(x), np.int8)
+    kind[:n_g] = 0
+    top = 5e-3
+    p = np.where(kind == 0, RHO0 * G * (top - x[:, 1]), 123.0)
+    rho = RHO0 * (1.0 + p / B)
+    rho[kind == 0] = RHO0           # the hydrostatic difference taken with rho_f = rho0 here
+    m = np.full(len(x), RHO0 * 1e-6)
+    vol = m / rho
+    offsets, nbr, w = rows_of(kind, x, 2.6e-3)
+    p_g, rho_g = p[:n_g].copy(), rho[:n_g].copy()
+    extrapolated_pressure(len(x), kind, x, p, rho, vol, m, offsets, nbr, w, (0.0, -G, RHO0, B))
+    wall = slice(n_g, len(x) - 1)
+    np.testing.assert_allclose(p[wall], RHO0 * G * (top - x[wall, 1]), rtol=1e-12)
+    np.testing.assert_allclose(rho[wall], RHO0 * (1.0 + p[wall] / B), rtol=1e-15)
+    np.testing.assert_allclose(vol[wall], m[wall] / rho[wall], rtol=1e-15)
+    assert p[-1] == 0.0 and rho[-1] == RHO0
+    # the grains' own state is read, never written
+    np.testing.assert_array_equal(p[:n_g], p_g)
+    np.testing.assert_array_equal(rho[:n_g], rho_g)
+    # upside down (a roof over the grains), the continuation is a pull: clipped to 0
+    p2 = np.where(kind == 0, 10.0, 0.0)
+    rho2 = np.full(len(x), RHO0)
+    extrapolated_pressure(len(x), kind, x, p2, rho2, vol, m, offsets, nbr, w,
+                          (0.0, +1e4, RHO0, B))
+    assert np.all(p2[wall] == 0.0)
