@@ -55,7 +55,8 @@ def kernel_density_pass(physics, flags: ops.PairFlags) -> Pass:
                 model.volumes_and_pressures(p)
             _pair_rows(st, p.n, NO_ROWS, kp, flags)
 
-    reads = ("x", "v", "m", "kind", "lists") + (("rho", "v_wall") if cont else ())
+    reads = ("x", "v", "m", "kind", "lists") + (("rho", "v_wall") if cont else ()) \
+        + (("s",) if flags.deviator > 0.0 else ())
     writes = ("fw", "nnb") + (("w",) if flags.mirror or not cont else ())
     if cont:
         writes += ("drho", "vol", "p") + (("drhod",) if flags.diffusion else ()) \

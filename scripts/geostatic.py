@@ -10,6 +10,11 @@ plus half a row (the lattice's share of the surface row).  A layer at rest carri
 weight: 1.  Also printed: the floor's mean force over the last t_b against the grains' weight
 (sum m g), and their mass against rho0 L0 H0 (the mass per unit area).  Compares with the analytic
 answer, no stored output.
+
+``--settled RUN.h5`` reads a settled deposit instead (the default scene run to rest): over the
+grains deeper than 3 d below the local surface (the top of the material over the bins 2 d wide
+around each grain), P against the lithostatic rho0 g depth, the largest ratio and the share
+above 1.5 and 2 (pressure noise).
 """
 import argparse
 import os
@@ -48,13 +53,37 @@ def ratios(path: str) -> tuple[np.ndarray, float, float]:
     return sig / (rho0 * g * depth[deep]), floor / (mass * g), mass / (rho0 * area)
 
 
+def settled_pressure(path: str) -> tuple[int, float, float, float]:
+    """(grains deeper than 3 d, largest P / (rho0 g depth), share above 1.5, share above 2)
+    of the last snapshot of run file ``path``, depth below the local surface."""
+    snap, cfg, _ = last_snapshot(path, ("kind", "x", "p"))
+    d = cfg["sph"]["d"]
+    rho0 = (1.0 - cfg["material"]["porosity"]) * cfg["material"]["rho_s"]
+    k = snap["kind"] == 0
+    x, p = snap["x"][k], snap["p"][k]
+    b = np.floor(x[:, 0] / (2.0 * d)).astype(int)
+    top = np.full(b.max() + 3, -np.inf)
+    np.maximum.at(top, b + 1, x[:, 1])
+    surf = np.maximum(np.maximum(top[b], top[b + 1]), top[b + 2]) + 0.5 * d
+    depth = surf - x[:, 1]
+    deep = depth > 3.0 * d
+    r = p[deep] / (rho0 * cfg["scene"]["g"] * depth[deep])
+    return int(deep.sum()), float(r.max()), float((r > 1.5).mean()), float((r > 2.0).mean())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--d", type=float, default=0.002)
     ap.add_argument("--tb", type=float, default=4.0)
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     ap.add_argument("--file", help="measure this run file instead of running")
+    ap.add_argument("--settled", help="a settled deposit's run file: its pressure noise")
     args = ap.parse_args()
+    if args.settled:
+        n, rmax, over15, over2 = settled_pressure(args.settled)
+        print(f"P/(rho0 g depth) over {n} grains deeper than 3 d: largest {rmax:.3f}, "
+              f"{100 * over15:.2f} % above 1.5, {100 * over2:.2f} % above 2")
+        return
     path = args.file
     if path is None:
         path = os.path.join(tempfile.mkdtemp(), "layer.h5")

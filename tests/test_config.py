@@ -186,3 +186,12 @@ def test_the_default_scene_of_the_full_stress_scheme_has_no_per_grain_law():
     assert default_scene([]) is DEFAULT_SCENE
     cfg = load(None, ["sph.scheme=full_stress"], data=default_scene(["sph.scheme=full_stress"]))
     assert cfg.sph.nonaffine_visc == 0.0 and cfg.sph.d == DEFAULT_SCENE["sph"]["d"]
+
+
+def test_every_scheme_preset_is_a_valid_value_of_its_key():
+    from psph.config import SCHEME_PRESETS, _coerce
+    assert set(SCHEME_PRESETS) == set(SCHEMA["sph"]["scheme"].choices)
+    for scheme, keys in SCHEME_PRESETS.items():
+        for name, value in keys.items():
+            sec, key = name.split(".", 1)
+            assert _coerce("preset", sec, key, SCHEMA[sec][key], value) == value, name

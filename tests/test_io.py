@@ -140,20 +140,24 @@ def test_restart_on_two_ranks_into_a_new_file_is_bitwise(serial_run, tmp_path):
                 assert np.array_equal(sa[na][k], sb[nb][k]), f"{na}/{k}"
 
 
-def test_restart_keeps_the_drucker_prager_state(tmp_path):
+@pytest.mark.parametrize("sets, state", [
     # deviator and dilatancy strain e_d are state: a restart must continue them exactly
-    dp = ["--set", "material.model=\"drucker_prager\"", "--set", "material.phi_deg=19.8",
-          "--set", "material.psi_deg=10.0"]
-    ref = tmp_path / "dp.h5"
-    r = psph(*SCENE, *dp, "--output", str(ref))
+    (["material.model=\"drucker_prager\"", "material.phi_deg=19.8", "material.psi_deg=10.0"],
+     "ed"),
+    # D32-D34: the full-stress scheme's state is the paper's (x, v, rho on both levels, s); its
+    # walls' pressure and the dissipation's rates are recomputed each step
+    (["sph.scheme=full_stress"], "s")])
+def test_restart_keeps_the_stress_state(tmp_path, sets, state):
+    ref = tmp_path / "ref.h5"
+    r = psph(*SCENE, *(a for o in sets for a in ("--set", o)), "--output", str(ref))
     assert r.returncode == 0, r.stderr
-    copy = tmp_path / "dp-restarted.h5"
+    copy = tmp_path / "ref-restarted.h5"
     shutil.copy(ref, copy)
     r = psph("--quiet", "--restart", str(copy), "--snapshot", "1")
     assert r.returncode == 0, r.stderr
     assert_same_run(ref, copy)
     sa, _ = snapshots(ref)
-    assert sa[sorted(sa)[-1]]["ed"].max() > 0.0
+    assert np.abs(sa[sorted(sa)[-1]][state]).max() > 0.0
 
 
 def test_restart_refuses_physics_changes(serial_run):
@@ -310,15 +314,3 @@ def test_a_full_disk_stops_every_rank_with_one_line(small_disk, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "psph: done at t_b" in r.stdout
 
-
-def test_restart_of_the_full_stress_scheme_is_bitwise(tmp_path):
-    # D32-D34: the scheme's state is what the paper's is (x, v, rho on both levels, s); its
-    # walls' pressure and the dissipation's rates are recomputed each step
-    ref = tmp_path / "full.h5"
-    r = psph(*SCENE, "--set", "sph.scheme=full_stress", "--output", str(ref))
-    assert r.returncode == 0, r.stderr
-    copy = tmp_path / "full-restarted.h5"
-    shutil.copy(ref, copy)
-    r = psph("--quiet", "--restart", str(copy), "--snapshot", "1")
-    assert r.returncode == 0, r.stderr
-    assert_same_run(ref, copy)

@@ -71,15 +71,11 @@ def test_deposit_extent_lives_in_the_package():
     assert runs.deposit_extent is deposit_extent
 
 
-@pytest.mark.full
-def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp_path):
-    # The default scene (a = 0.5) with the schema's model, mu(I), at d = L0/40, to t_b = 6.
-    # a < 1: the top of the column is left intact, H/H0 = 1 (Lube et al. 2005); the runout
-    # (L - L0)/L0 lies in the plane-strain band 0.65-1.25 and in Lube et al.'s narrow-channel
-    # 1.2-1.8 a = 0.6-0.9; the flow stops (Lajeunesse et al. 2005: by about t_b = 3-4;
-    # here E_k below 1e-2 of its peak by t_b = 6), and hardly a grain is left outside the
-    # deposit.  The late E_k is a few grains' avalanche and scatters tenfold (8e-4 to 1.1e-2)
-    # under a nudge of Cs, the runout by +-0.07: the median of three runs is tested.
+def default_scene_draws(tmp_path, extra=()):
+    """The default scene at d = L0/40 to t_b = 6 with the ``extra`` ``--set`` strings, three
+    draws (Cs nudged, :func:`conftest.ensemble_cs`): each draw's runout (L - L0)/L0 of the
+    connected deposit, its height at the wall H/H0, its last E_k over its peak and the share
+    of its grains outside the deposit."""
     import h5py
     from psph.diagnostics import connected_deposit
     from psph.io import complete_snapshots, read_diagnostics
@@ -89,10 +85,9 @@ def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp
         paths.append(tmp_path / f"default{k}.h5")
         cmds.append([sys.executable, "-m", "psph", "--quiet", "--set", f"sph.d={d}",
                      "--set", f"sph.cs={cs!r}", "--set", "output.snapshot_every_tb=6.0",
-                     "--output", str(paths[-1])])
-    res = run_all(cmds, cwd=ROOT)
-    runout, height, ek, outside = [], [], [], []
-    for r, path in zip(res, paths):
+                     *(a for o in extra for a in ("--set", o)), "--output", str(paths[-1])])
+    out = {"runout": [], "height": [], "ek": [], "outside": []}
+    for r, path in zip(run_all(cmds, cwd=ROOT), paths):
         assert r.returncode == 0, r.stderr
         with h5py.File(path, "r") as f:
             rec = read_diagnostics(f)
@@ -101,12 +96,23 @@ def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp
             assert "mu_i" in f.attrs["config"]
         assert rec["tb"][-1] == pytest.approx(6.0, abs=0.01)
         keep = connected_deposit(x, d)
-        runout.append((x[keep, 0].max() + 0.5 * d - L0) / L0)
-        height.append((x[keep, 1][x[keep, 0] - 0.5 * d < 0.025 * L0].max() + 0.5 * d) / H0)
-        ek.append(rec["Ek"][-1] / rec["Ek"].max())
-        outside.append(np.count_nonzero(~keep) / len(x))
-    med = {k: float(np.median(v)) for k, v in
-           {"runout": runout, "height": height, "ek": ek, "outside": outside}.items()}
+        out["runout"].append((x[keep, 0].max() + 0.5 * d - L0) / L0)
+        out["height"].append((x[keep, 1][x[keep, 0] - 0.5 * d < 0.025 * L0].max() + 0.5 * d) / H0)
+        out["ek"].append(rec["Ek"][-1] / rec["Ek"].max())
+        out["outside"].append(np.count_nonzero(~keep) / len(x))
+    return out
+
+
+@pytest.mark.full
+def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp_path):
+    # The default scene (a = 0.5) with the schema's model, mu(I), at d = L0/40, to t_b = 6.
+    # a < 1: the top of the column is left intact, H/H0 = 1 (Lube et al. 2005); the runout
+    # (L - L0)/L0 lies in the plane-strain band 0.65-1.25 and in Lube et al.'s narrow-channel
+    # 1.2-1.8 a = 0.6-0.9; the flow stops (Lajeunesse et al. 2005: by about t_b = 3-4;
+    # here E_k below 1e-2 of its peak by t_b = 6), and hardly a grain is left outside the
+    # deposit.  The late E_k is a few grains' avalanche and scatters tenfold (8e-4 to 1.1e-2)
+    # under a nudge of Cs, the runout by +-0.07: the median of three runs is tested.
+    med = {k: float(np.median(v)) for k, v in default_scene_draws(tmp_path).items()}
     assert 0.65 <= med["runout"] <= 1.25 and 0.6 <= med["runout"] <= 0.9, med
     assert med["height"] > 0.95, med
     assert med["ek"] < 1e-2, med
@@ -168,31 +174,12 @@ def test_the_full_stress_scheme_carries_a_layers_weight_in_its_stress(tmp_path):
 @pytest.mark.full
 def test_the_full_stress_scheme_collapses_and_comes_to_rest_without_per_grain_laws(tmp_path):
     # The default scene (a = 0.5, mu(I)) with the full-stress scheme, whose per-grain laws
-    # are off, at d = L0/40 to t_b 6, three draws: the runout lies in the plane-strain band
-    # 0.65-1.25 (collapse-scaling.md: Staron & Hinch's DEM 1.25, Lagree et al.'s mu(I)
+    # are off, at d = L0/40 to t_b 6, three draws, each: the runout lies in the plane-strain
+    # band 0.65-1.25 (collapse-scaling.md: Staron & Hinch's DEM 1.25, Lagree et al.'s mu(I)
     # continuum 1.1); the top is left intact (H/H0 > 0.95, Lube et al. 2005); E_k is below
     # 1e-3 of its peak by t_b 6 and under 0.3 % of the grains lie outside the deposit.
-    import h5py
-    from psph.diagnostics import connected_deposit
-    from psph.io import complete_snapshots, read_diagnostics
-    d, L0, H0 = 2.5e-3, 0.1, 0.05
-    cmds, paths = [], []
-    for k, cs in enumerate(ensemble_cs(60.0)):
-        paths.append(tmp_path / f"full{k}.h5")
-        cmds.append([sys.executable, "-m", "psph", "--quiet", "--set", f"sph.d={d}",
-                     "--set", f"sph.cs={cs!r}", "--set", "output.snapshot_every_tb=6.0",
-                     "--set", "sph.scheme=full_stress", "--output", str(paths[-1])])
-    res = run_all(cmds, cwd=ROOT)
-    for r, path in zip(res, paths):
-        assert r.returncode == 0, r.stderr
-        with h5py.File(path, "r") as f:
-            rec = read_diagnostics(f)
-            last = f["snapshots"][complete_snapshots(f)[-1]]
-            x = last["x"][:][last["kind"][:] == 0]
-        keep = connected_deposit(x, d)
-        runout = (x[keep, 0].max() + 0.5 * d - L0) / L0
-        height = (x[keep, 1][x[keep, 0] - 0.5 * d < 0.025 * L0].max() + 0.5 * d) / H0
-        assert 0.65 <= runout <= 1.25, runout
-        assert height > 0.95, height
-        assert rec["Ek"][-1] / rec["Ek"].max() < 1e-3
-        assert np.count_nonzero(~keep) / len(x) < 0.003
+    out = default_scene_draws(tmp_path, ["sph.scheme=full_stress"])
+    assert all(0.65 <= r <= 1.25 for r in out["runout"]), out
+    assert all(h > 0.95 for h in out["height"]), out
+    assert all(e < 1e-3 for e in out["ek"]), out
+    assert all(o < 0.003 for o in out["outside"]), out
