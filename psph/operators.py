@@ -47,20 +47,12 @@ class Momentum(NamedTuple):
 class PairFlags(NamedTuple):
     """What :func:`pair_pass` computes: the continuity equation (else summation density),
     W_f on boundary rows (``mirror``: a wall stress or velocity reads it), the velocity
-    gradient fused into the sweep, and with it M_i^-1 (``corr``); with the continuity
-    equation, the acoustic Riemann solver's pressure dissipation of granular pairs
-    (``diffusion`` = 1/c, 0: off, D33; of the deviator at the fraction ``deviator`` of it) with gravity (``gx``, ``gy``) and ``rho0`` for its
-    hydrostatic part."""
+    gradient fused into the sweep, and with it M_i^-1 (``corr``)."""
 
     continuity: bool
     mirror: bool
     fuse: bool
     corr: bool
-    diffusion: float = 0.0
-    deviator: float = 0.0
-    gx: float = 0.0
-    gy: float = 0.0
-    rho0: float = 0.0
 
 
 @nb.njit(cache=True, inline="always")
@@ -86,41 +78,10 @@ def kernel_pair(r2, kc, want_w):
 
 
 @nb.njit(cache=True, inline="always")
-def stress_difference(i, j, a, flags, wr, dx, dy):
-    """D33's terms of the pair (i, j), ``wr`` = S_j (-W'(r_ij)): wr (P_j - P_i - rho0
-    g . (x_j - x_i)), the Riemann solver's u* less the mean with the hydrostatic difference
-    taken out, and wr (s_j - s_i) where the deviator is dissipated too (else zeros)."""
-    p, s = a.p, a.s
-    dlt = p[j] - p[i] + flags.rho0 * (flags.gx * dx + flags.gy * dy)
-    if flags.deviator > 0.0:
-        return (wr * dlt, wr * (s[j, 0] - s[i, 0]), wr * (s[j, 1] - s[i, 1]),
-                wr * (s[j, 2] - s[i, 2]))
-    return wr * dlt, 0.0, 0.0, 0.0
-
-
-@nb.njit(cache=True, inline="always")
-def store_rates(i, a, flags, acc, dis, dsd) -> None:
-    """Write row ``i``'s density sum (the continuity rate or the summation density) and,
-    with D33, its dissipation's rates (the deviator's: zeta c times its sums,
-    c = 1/diffusion)."""
-    if not flags.continuity:
-        a.rho[i] = acc
-        return
-    a.drho[i] = acc
-    if flags.diffusion > 0.0:
-        a.drhod[i] = dis
-    if flags.deviator > 0.0:
-        c = flags.deviator / flags.diffusion
-        a.dsd[i, 0] = c * dsd[0]
-        a.dsd[i, 1] = c * dsd[1]
-        a.dsd[i, 2] = c * dsd[2]
-
-
-@nb.njit(cache=True, inline="always")
 def pair_row(i, a, nl, kc, w0, flags):
-    """One row of :func:`pair_pass`: writes fw (and, where wanted, w) of row ``i``; returns its
-    density sum (rate or value), its granular neighbours inside h, the sums of M_i and of (12)
-    before M_i^-1, and D33's density rate and deviator sums (0 where it is off)."""
+    """One row of :func:`pair_pass`: writes fw (and, where wanted, w) of the entries of row
+    ``i``; returns its density sum (rate or value), its granular neighbours inside h, the
+    sums of M_i (xx, yy, xy) and those of (12) before M_i^-1 (xx, xy, yx, yy)."""
     x, v, m, kind, vol = a.x, a.v, a.m, a.kind, a.vol
     offsets, nbr, w, fw = nl.offsets, nl.nbr, nl.w, nl.fw
     continuity = flags.continuity
@@ -130,9 +91,6 @@ def pair_row(i, a, nl, kc, w0, flags):
     want_w = (not continuity) or (flags.mirror and kind[i] != 0)
     sums = flags.fuse and kind[i] == 0
     moment = flags.fuse and flags.corr
-    diffuse = continuity and flags.diffusion > 0.0 and kind[i] == 0
-    dis, ds0, ds1, ds2 = 0.0, 0.0, 0.0, 0.0
-    walled, gsx, gsy = False, 0.0, 0.0
     mxx, myy, mxy = 0.0, 0.0, 0.0
     rxx, rxy, ryx, ryy = 0.0, 0.0, 0.0, 0.0
     vix, viy = v[i, 0], v[i, 1]
@@ -152,11 +110,6 @@ def pair_row(i, a, nl, kc, w0, flags):
             w[k] = wk
         if continuity:
             acc += m[j] * f * ((vix - v[j, 0]) * dx + (viy - v[j, 1]) * dy)
-            if diffuse and kind[j] == 0:
-                dr, e0, e1, e2 = stress_difference(i, j, a, flags, -vol[j] * f * math.sqrt(r2),
-                                                   dx, dy)
-                dis, ds0, ds1, ds2 = dis + dr, ds0 + e0, ds1 + e1, ds2 + e2
-                gsx, gsy = gsx + vol[j] * f * dx, gsy + vol[j] * f * dy
         else:
             acc += m[j] * wk
         if moment:
@@ -170,13 +123,9 @@ def pair_row(i, a, nl, kc, w0, flags):
             rxy += txy
             ryx += tyx
             ryy += tyy
-        cnt += kind[j] == 0
-        walled = walled or kind[j] != 0
-    # D33 on the deviator only where the support is whole: next to a wall or a free surface
-    # (|sum_j S_j grad W_ij| h > 0.05) its one-sided sum relaxes the deviator at rest
-    edge = walled or (gsx * gsx + gsy * gsy) * h2 > 0.0025
-    dsd = (0.0, 0.0, 0.0) if edge else (ds0, ds1, ds2)
-    return acc, cnt, (mxx, myy, mxy), (rxx, rxy, ryx, ryy), dis * flags.diffusion, dsd
+        if kind[j] == 0:
+            cnt += 1
+    return acc, cnt, (mxx, myy, mxy), (rxx, rxy, ryx, ryy)
 
 
 @nb.njit(cache=True)
@@ -218,8 +167,11 @@ def pair_pass(n, rows, a, nl, kp, flags):
     grad, minv = a.grad, a.minv
     for r in range(n):
         i = r if ordered else rows[r]
-        acc, cnt, mm, rr, dis, dsd = pair_row(i, a, nl, kc, w0, flags)
-        store_rates(i, a, flags, acc, dis, dsd)
+        acc, cnt, mm, rr = pair_row(i, a, nl, kc, w0, flags)
+        if flags.continuity:
+            a.drho[i] = acc
+        else:
+            a.rho[i] = acc
         a.nnb[i] = cnt
         sums = flags.fuse and a.kind[i] == 0
         if flags.fuse and flags.corr:
@@ -484,6 +436,72 @@ def clear_sums(n, sums, accd, damping):
         if damping:
             accd[i, 0] = 0.0
             accd[i, 1] = 0.0
+
+
+class Dissipation(NamedTuple):
+    """Constants of the stress dissipation (D33): 1/c, the deviator's fraction zeta (0: the
+    pressure alone), gravity (g_x, g_y) and rho0 of its hydrostatic part."""
+
+    inv_c: float
+    zeta: float
+    gx: float
+    gy: float
+    rho0: float
+
+
+@nb.njit(cache=True, inline="always")
+def stress_difference(i, j, p, s, prm, wr, dx, dy):
+    """D33's terms of the pair (i, j), ``wr`` = S_j (-W'(r_ij)), (dx, dy) = x_i - x_j:
+    wr (P_j - P_i - rho0 g . (x_j - x_i)), the Riemann solver's u* less the mean with the
+    hydrostatic difference taken out, and wr (s_j - s_i) where the deviator is dissipated
+    too (else zeros)."""
+    dlt = p[j] - p[i] + prm.rho0 * (prm.gx * dx + prm.gy * dy)
+    if prm.zeta > 0.0:
+        return (wr * dlt, wr * (s[j, 0] - s[i, 0]), wr * (s[j, 1] - s[i, 1]),
+                wr * (s[j, 2] - s[i, 2]))
+    return wr * dlt, 0.0, 0.0, 0.0
+
+
+@nb.njit(cache=True)
+def stress_dissipation(n, a, nl, prm, h):
+    """The stress dissipation's rates (D33) of every granular row held, from the entries'
+    W'/r (``nl.fw``, this step's) and the pressures, deviators and volumes of ``a``:
+    drhod_i = (1/c) sum_j S_j (P_j - P_i - rho0 g . (x_j - x_i)) (-W'(r_ij)) over granular j,
+    and, with zeta > 0, dsd_i = zeta c sum_j S_j (s_j - s_i) (-W'(r_ij)) on rows whose support
+    is whole (no boundary neighbour, |sum_j S_j grad W_ij| h <= 0.05: next to a wall or a free
+    surface the one-sided sum would relax the deviator that holds the material at rest).
+    A boundary row's drhod is 0.  Each row writes only its own rates."""
+    x, kind, vol, p, s = a.x, a.kind, a.vol, a.p, a.s
+    offsets, nbr, fw = nl.offsets, nl.nbr, nl.fw
+    h2 = h * h
+    for i in range(n):
+        if kind[i] != 0:
+            a.drhod[i] = 0.0
+            continue
+        dis, ds0, ds1, ds2, gsx, gsy = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        walled = False
+        for k in range(offsets[i], offsets[i + 1]):
+            f = fw[k]
+            if f == 0.0:
+                continue
+            j = nbr[k]
+            if kind[j] != 0:
+                walled = True
+                continue
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            q = vol[j] * f
+            dr, e0, e1, e2 = stress_difference(i, j, p, s, prm, -q * math.sqrt(dx * dx + dy * dy),
+                                               dx, dy)
+            dis, ds0, ds1, ds2 = dis + dr, ds0 + e0, ds1 + e1, ds2 + e2
+            gsx, gsy = gsx + q * dx, gsy + q * dy
+        a.drhod[i] = prm.inv_c * dis
+        if prm.zeta > 0.0:
+            whole = not walled and (gsx * gsx + gsy * gsy) * h2 <= 0.0025
+            c = prm.zeta / prm.inv_c if whole else 0.0
+            a.dsd[i, 0] = c * ds0
+            a.dsd[i, 1] = c * ds1
+            a.dsd[i, 2] = c * ds2
 
 
 @nb.njit(cache=True)

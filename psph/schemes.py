@@ -55,12 +55,10 @@ def kernel_density_pass(physics, flags: ops.PairFlags) -> Pass:
                 model.volumes_and_pressures(p)
             _pair_rows(st, p.n, NO_ROWS, kp, flags)
 
-    reads = ("x", "v", "m", "kind", "lists") + (("rho", "v_wall") if cont else ()) \
-        + (("s",) if flags.deviator > 0.0 else ())
+    reads = ("x", "v", "m", "kind", "lists") + (("rho", "v_wall") if cont else ())
     writes = ("fw", "nnb") + (("w",) if flags.mirror or not cont else ())
     if cont:
-        writes += ("drho", "vol", "p") + (("drhod",) if flags.diffusion else ()) \
-            + (("dsd",) if flags.deviator > 0.0 else ())
+        writes += ("drho", "vol", "p")
     else:
         writes += ("rho",)
     if flags.fuse:
@@ -106,6 +104,21 @@ def gradient_pass(corr: bool) -> Pass:
                 + (("minv",) if corr else ()), ("grad",), run, "L = sum_j S_j u_ji (x) grad W_ij M_i^-1 (12)", "stress")
 
 
+def dissipation_pass(dp: ops.Dissipation, h: float) -> Pass:
+    """The stress dissipation's rates (D33) of every granular row held, a sweep of its own
+    after the density's (it reads the ghosts' refreshed pressures and the entries' W'/r)."""
+
+    def run(st) -> None:
+        ops.stress_dissipation(st.parts.n, st.parts.record(), st.nlist.record(), dp, h)
+
+    reads = ("x", "kind", "vol", "p", "fw", "lists") + (("s",) if dp.zeta > 0.0 else ())
+    writes = ("drhod",) + (("dsd",) if dp.zeta > 0.0 else ())
+    return Pass("stress dissipation", "pair", reads, writes, run,
+                "(1/c) sum_j S_j (P_j - P_i - rho0 g.x_ji) (-W'_ij) into drhod"
+                + (", zeta c sum_j S_j (s_j - s_i) (-W'_ij) into dsd" if dp.zeta > 0.0 else "")
+                + " (D33)", "density")
+
+
 def deviator_dissipation_pass() -> Pass:
     """The stress dissipation's step of the deviator (D33), before the stress model's
     update, so that its return or cap applies to the sum."""
@@ -149,9 +162,7 @@ def build(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
     walls = physics.wall_velocity
     diss = cont and physics.density.dissipation
     flags = ops.PairFlags(cont, physics.wall_stress.needs_boundary_w or walls.needs_boundary_w,
-                          cont and not walls.sets_velocity, corr,
-                          1.0 / physics.wave_speed() if diss else 0.0,
-                          physics.density.deviator_dissipation if diss else 0.0, *cfg.gravity, cfg.rho0)
+                          cont and not walls.sets_velocity, corr)
     passes = [kernel_density_pass(physics, flags)]
     if not cont:
         passes.append(pressure_pass(physics))
@@ -160,8 +171,12 @@ def build(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
     passes += walls.shear_passes()
     if not flags.fuse:
         passes.append(gradient_pass(corr))
-    if flags.deviator > 0.0:
-        passes.append(deviator_dissipation_pass())
+    if diss:
+        dp = ops.Dissipation(1.0 / physics.wave_speed(), physics.density.deviator_dissipation,
+                             *cfg.gravity, cfg.rho0)
+        passes.append(dissipation_pass(dp, cfg.h))
+        if dp.zeta > 0.0:
+            passes.append(deviator_dissipation_pass())
     passes += physics.model.passes() + physics.wall_stress.passes()
     passes.append(momentum_pass(mp))
     passes += walls.rest_passes()

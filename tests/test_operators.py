@@ -352,9 +352,10 @@ def dissipation_rate(x, p, gy=0.0, h_over_d=2.6):
                vol=np.full(n, np.sqrt(3.0) / 2.0), p=p, grad=np.zeros((n, 4)),
                minv=np.zeros((n, 3)))
     nl.fw, nl.w = np.zeros(len(nl.nbr)), np.zeros(len(nl.nbr))
-    ops.pair_pass(n, ALL, a, lists(nl.offsets, nl.nbr, nl.fw, nl.w),
-                  KernelParams(h, cw, cw, 2), ops.PairFlags(True, False, False, False, 1.0, 0.0,
-                                                            0.0, gy, RHO0))
+    rec = lists(nl.offsets, nl.nbr, nl.fw, nl.w)
+    ops.pair_pass(n, ALL, a, rec, KernelParams(h, cw, cw, 2),
+                  ops.PairFlags(True, False, False, False))
+    ops.stress_dissipation(n, a, rec, ops.Dissipation(1.0, 0.0, 0.0, gy, RHO0), h)
     return drhod
 
 
