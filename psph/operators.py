@@ -26,7 +26,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .kernels import GradientKernel, dw, fw_f_q2, fw_wendland, w_f, w_f_q2, w_of, w_wendland
+from .kernels import GradientKernel, dw, fw_f_q2, fw_wendland, w_f, w_f_q2, w_wendland
 
 
 class Momentum(NamedTuple):
@@ -141,7 +141,9 @@ def pair_pass(n, rows, a, nl, kp, flags):
     Each row reads the others' state and writes only its own, so any split of the rows into
     several calls gives the same bits (:class:`psph.neighbours.NeighbourList` ``rows``).
 
-    ``kp`` is the kernel's record (:class:`psph.physics.kernel.Params`).  For each entry
+    ``kp`` is the kernel's record (:class:`psph.physics.kernel.Params`).  Summation's self
+    term is (13)'s W_f(0), so Wendland's kernel runs with continuity only: a W(0) that
+    depends on the kernel's form here slows the sweep 1.4 times (measured).  For each entry
     k = (i, j) inside h: fw[k] = W'(r)/r of the gradient kernel and, where a later sum needs
     it (summation density, or a boundary row when ``mirror``), w[k] = W_f(r) (the other
     rows' w is not written); both are 0 beyond h.  Then either the continuity equation (1)
@@ -162,7 +164,7 @@ def pair_pass(n, rows, a, nl, kp, flags):
     inv_h2 = 1.0 / h2
     kc = (h, kp.cf, kp.cg, kp.gradient, kp.gradient == GradientKernel.INTERPOLATION, h2,
           inv_h2, kp.cg * inv_h2)
-    w0 = w_of(0.0, h, kp.cf, kp.gradient)
+    w0 = w_f(0.0, h, kp.cf)
     ordered = len(rows) == 0
     grad, minv = a.grad, a.minv
     for r in range(n):

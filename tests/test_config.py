@@ -195,3 +195,8 @@ def test_every_scheme_preset_is_a_valid_value_of_its_key():
         for name, value in keys.items():
             sec, key = name.split(".", 1)
             assert _coerce("preset", sec, key, SCHEMA[sec][key], value) == value, name
+
+
+def test_the_wendland_kernel_refuses_summation_density():
+    with pytest.raises(ConfigError, match="sph.density = 'summation'.*continuity"):
+        load(None, ["sph.kernel=\"wendland_c2\"", "sph.density=\"summation\""])

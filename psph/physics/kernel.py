@@ -46,6 +46,10 @@ class CombinedKernel(Component):
         if cfg.sph.kernel == "wendland_c2" and cfg.sph.gradient_kernel != "interpolation":
             fail(source, "sph.gradient_kernel", cfg.sph.gradient_kernel,
                  "the Wendland kernel's gradients are its own derivative: use 'interpolation'")
+        if cfg.sph.kernel == "wendland_c2" and cfg.sph.density == "summation":
+            fail(source, "sph.density", cfg.sph.density,
+                 "the Wendland kernel runs with the continuity equation only: use "
+                 "'continuity'")
 
     def params(self, cfg) -> Params:
         h = cfg.h
