@@ -20,7 +20,7 @@ import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-from psph.cli import DEFAULT_SCENE
+from psph.cli import default_scene
 from psph.config import load
 from psph.decomposition import Distributor
 from psph.driver import initial_share
@@ -38,6 +38,11 @@ SCENES = {
                                               "material.psi_deg=10.0", "material.k0=0.7"]),
     # a scene of bodies and named boundaries, with a gate
     "chute_obstacle": ("run/chute_obstacle.toml", []),
+    # the full-stress scheme (D32-D34), on the default scene and on Bui's walls (the scene's
+    # h and contact friction are the paper's scheme's: set to the full-stress scheme's)
+    "full_stress": (None, ['sph.scheme="full_stress"']),
+    "full_stress_bui2008": ("run/bui2008.toml", ['sph.scheme="full_stress"', "sph.h_over_d=2.6",
+                                                 "contact.friction=0.0"]),
 }
 FIELDS = ("x", "v", "vp", "s", "rho", "rhop", "p", "m", "kind")
 
@@ -46,7 +51,7 @@ def state_after(scene, steps):
     """Arrays of :data:`FIELDS` (and ``ed`` where held) sorted by id, after ``steps`` steps."""
     scene, overrides = scene
     path = os.path.join(ROOT, scene) if scene else None
-    cfg = load(path, overrides, data=None if scene else DEFAULT_SCENE)
+    cfg = load(path, overrides, data=None if scene else default_scene(overrides))
     dist = Distributor()
     sim = Simulation(cfg, dist, *initial_share(cfg, dist))
     for _ in range(steps):

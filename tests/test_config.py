@@ -199,4 +199,16 @@ def test_every_scheme_preset_is_a_valid_value_of_its_key():
 
 def test_the_wendland_kernel_refuses_summation_density():
     with pytest.raises(ConfigError, match="sph.density = 'summation'.*continuity"):
-        load(None, ["sph.kernel=\"wendland_c2\"", "sph.density=\"summation\""])
+        load(None, ["sph.kernel=\"wendland_c2\"", "sph.h_over_d=2.6", "scene.wall_layers=3",
+              "sph.density=\"summation\""])
+
+
+def test_the_wendland_kernel_refuses_a_short_support_from_a_scene_file():
+    """A scene written for the paper's scheme (run/bui2008.toml: h = 1.3 d) run with the
+    full-stress scheme keeps its own h (presets fill only keys no layer gives), which would
+    leave Wendland's kernel six neighbours: refused, naming the key and the file."""
+    path = os.path.join(RUN_DIR, "bui2008.toml")
+    with pytest.raises(ConfigError, match=r"bui2008.toml.*sph.h_over_d = 1.3.*at least 2 d"):
+        load(path, ['sph.scheme="full_stress"'])
+    cfg = load(path, ['sph.scheme="full_stress"', "sph.h_over_d=2.6"])
+    assert cfg.sph.kernel == "wendland_c2" and cfg.h == pytest.approx(2.6 * cfg.sph.d)

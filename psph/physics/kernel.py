@@ -25,6 +25,11 @@ KEYS = {
 }
 
 
+#: The shortest support (in d) that Wendland's kernel takes: inside 2 d it sees the lattice's
+#: first two shells, 12 neighbours (at 2.6 d, the full-stress scheme's, the third too: 18).
+WENDLAND_MIN_H = 2.0
+
+
 class Params(NamedTuple):
     """Support radius h and the prefactors of the interpolation and gradient kernels."""
 
@@ -46,6 +51,10 @@ class CombinedKernel(Component):
         if cfg.sph.kernel == "wendland_c2" and cfg.sph.gradient_kernel != "interpolation":
             fail(source, "sph.gradient_kernel", cfg.sph.gradient_kernel,
                  "the Wendland kernel's gradients are its own derivative: use 'interpolation'")
+        if cfg.sph.kernel == "wendland_c2" and cfg.sph.h_over_d < WENDLAND_MIN_H:
+            fail(source, "sph.h_over_d", cfg.sph.h_over_d,
+                 f"the Wendland kernel needs a support of at least {WENDLAND_MIN_H:g} d "
+                 "(twelve neighbours on the lattice; the full-stress scheme's is 2.6 d)")
         if cfg.sph.kernel == "wendland_c2" and cfg.sph.density == "summation":
             fail(source, "sph.density", cfg.sph.density,
                  "the Wendland kernel runs with the continuity equation only: use "
