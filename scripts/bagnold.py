@@ -31,32 +31,29 @@ def bagnold(y, depth, theta_deg, mu_s, mu_2, i0, grain_d, rho0, rho_s, g):
     return c * (depth ** 1.5 - np.clip(depth - y, 0.0, None) ** 1.5)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--theta", type=float, default=25.0)
-    ap.add_argument("--tb", type=float, default=30.0)
-    ap.add_argument("--set", dest="overrides", action="append", default=[])
-    a = ap.parse_args()
+def layer_flow(theta, tb, overrides=()):
+    """Run the periodic mu(I) layer on a slope ``theta`` (deg) to t_b = ``tb`` with the
+    ``section.key=value`` strings ``overrides``; on rank 0, returns the analytic surface
+    speed and, for every snapshot, (t_b, mean speed / Bagnold's depth average, the profile's
+    RMS against Bagnold's / the surface speed, the top in m); None on other ranks."""
     base = ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.03",
             "scene.height=0.02", "sph.d=1e-3", "sph.cs=20.0", 'material.model="mu_i"',
-            'sph.gradient_correction="strain"', f"scene.slope_deg={a.theta}",
-            f"time.tb_end={a.tb}", "output.snapshot_every_tb=5"]
-    cfg = load(None, base + a.overrides)
+            'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
+            f"time.tb_end={tb}", "output.snapshot_every_tb=5"]
+    cfg = load(None, base + list(overrides))
     mat, sc = cfg.material, cfg.scene
-    if not mat.mu_s < math.tan(math.radians(a.theta)) < mat.mu_2:
+    if not mat.mu_s < math.tan(math.radians(theta)) < mat.mu_2:
         sys.exit(f"bagnold: tan(theta) must lie between mu_s = {mat.mu_s} and mu_2 = {mat.mu_2}")
-    result = psph.run({}, set=base + a.overrides)
+    result = psph.run({}, set=base + list(overrides))
     if result.rank:
-        return
+        return None
     depth = sc.height
     dy = cfg.sph.d * math.sqrt(3.0) / 2.0 if sc.lattice == "hex" else cfg.sph.d
-    args = (depth, a.theta, mat.mu_s, mat.mu_2, mat.i0, mat.grain_d, cfg.rho0, mat.rho_s,
+    args = (depth, theta, mat.mu_s, mat.mu_2, mat.i0, mat.grain_d, cfg.rho0, mat.rho_s,
             sc.g)
     u_top = float(bagnold(np.array([depth]), *args)[0])
-    print(f"theta {a.theta} deg: analytic depth-averaged speed {0.6 * u_top:.4g} m/s, "
-          f"surface {u_top:.4g} m/s")
-    for k in range(len(result.snapshots)):
-        g = result.snapshots[k]
+    rows_out = []
+    for g in result.snapshots:
         gran = g["kind"] == 0
         x, v = g["x"][gran], g["v"][gran]
         rows = np.floor(x[:, 1] / dy).astype(int)
@@ -64,9 +61,26 @@ def main() -> None:
         prof = np.array([v[rows == r, 0].mean() for r in keep])
         yr = (np.array(keep) + 0.5) * dy
         rms = np.sqrt(np.mean((prof - bagnold(yr, *args)) ** 2)) / u_top
-        print(f"t_b {g['tb']:6.2f}  mean u {v[:, 0].mean():8.4f} m/s "
-              f"({v[:, 0].mean() / (0.6 * u_top):6.3f} of analytic)  profile RMS "
-              f"{rms:6.3f} of the surface speed  top {x[:, 1].max() * 1e3:6.2f} mm")
+        rows_out.append((float(g["tb"]), float(v[:, 0].mean() / (0.6 * u_top)), float(rms),
+                         float(x[:, 1].max())))
+    return u_top, rows_out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--theta", type=float, default=25.0)
+    ap.add_argument("--tb", type=float, default=30.0)
+    ap.add_argument("--set", dest="overrides", action="append", default=[])
+    a = ap.parse_args()
+    got = layer_flow(a.theta, a.tb, a.overrides)
+    if got is None:
+        return
+    u_top, rows = got
+    print(f"theta {a.theta} deg: analytic depth-averaged speed {0.6 * u_top:.4g} m/s, "
+          f"surface {u_top:.4g} m/s")
+    for tb, ratio, rms, top in rows:
+        print(f"t_b {tb:6.2f}  mean u {ratio * 0.6 * u_top:8.4f} m/s ({ratio:6.3f} of "
+              f"analytic)  profile RMS {rms:6.3f} of the surface speed  top {top * 1e3:6.2f} mm")
 
 
 if __name__ == "__main__":
