@@ -53,22 +53,39 @@ def ratios(path: str) -> tuple[np.ndarray, float, float]:
     return sig / (rho0 * g * depth[deep]), floor / (mass * g), mass / (rho0 * area)
 
 
-def settled_pressure(path: str) -> tuple[int, float, float, float]:
-    """(grains deeper than 3 d, largest P / (rho0 g depth), share above 1.5, share above 2)
-    of the last snapshot of run file ``path``, depth below the local surface."""
-    snap, cfg, _ = last_snapshot(path, ("kind", "x", "p"))
+def _settled(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(P, -sigma_yy, rho0 g depth) of the grains deeper than 3 d below the local surface (the
+    top of the material over the bins 2 d wide around each grain, plus d/2) in the last
+    snapshot of run file ``path``."""
+    snap, cfg, _ = last_snapshot(path, ("kind", "x", "p", "s"))
     d = cfg["sph"]["d"]
     rho0 = (1.0 - cfg["material"]["porosity"]) * cfg["material"]["rho_s"]
     k = snap["kind"] == 0
-    x, p = snap["x"][k], snap["p"][k]
+    x, p, syy = snap["x"][k], snap["p"][k], snap["s"][k, 1]
     b = np.floor(x[:, 0] / (2.0 * d)).astype(int)
+    b -= b.min()
     top = np.full(b.max() + 3, -np.inf)
     np.maximum.at(top, b + 1, x[:, 1])
     surf = np.maximum(np.maximum(top[b], top[b + 1]), top[b + 2]) + 0.5 * d
     depth = surf - x[:, 1]
     deep = depth > 3.0 * d
-    r = p[deep] / (rho0 * cfg["scene"]["g"] * depth[deep])
-    return int(deep.sum()), float(r.max()), float((r > 1.5).mean()), float((r > 2.0).mean())
+    return p[deep], (p - syy)[deep], rho0 * cfg["scene"]["g"] * depth[deep]
+
+
+def settled_pressure(path: str) -> tuple[int, float, float, float]:
+    """(grains deeper than 3 d, largest P / (rho0 g depth), share above 1.5, share above 2)
+    of the last snapshot of run file ``path``, depth below the local surface."""
+    p, _, lith = _settled(path)
+    r = p / lith
+    return len(r), float(r.max()), float((r > 1.5).mean()), float((r > 2.0).mean())
+
+
+def settled_vertical_stress(path: str) -> float:
+    """Median of -sigma_yy / (rho0 g depth) over the grains deeper than 3 d below the local
+    surface in the last snapshot of run file ``path``: 1 in sand at rest under a surface of
+    gentle slope (the weight of the column above each grain)."""
+    _, sig, lith = _settled(path)
+    return float(np.median(sig / lith))
 
 
 def main() -> None:
