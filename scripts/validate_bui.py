@@ -104,6 +104,8 @@ def has_neighbour(x, radius):
 
 
 def evaluate(path, d, L0, H0, exp_s, exp_f):
+    """The measures of run file ``path`` against the measured surface ``exp_s`` and failure
+    line ``exp_f`` (:func:`evaluate_positions`), with its t_b, E_k and connected front."""
     with h5py.File(path, "r") as f:
         names = sorted(f["snapshots"])
         g0, g1 = f["snapshots"][names[0]], f["snapshots"][names[-1]]
@@ -114,14 +116,21 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
         runout = float(f["diagnostics/runout"][-1])
         ek = float(f["diagnostics/Ek"][-1])
     gran = kind == 0
-    xg, x0g = x1[gran], x0[gran]
-    xg = xg[has_neighbour(xg, 1.1 * d)]
+    return {"tb": tb, "Ek": ek, "runout_m": runout,
+            **evaluate_positions(x0[gran], x1[gran], d, L0, H0, exp_s, exp_f)}
+
+
+def evaluate_positions(x0g, x1g, d, L0, H0, exp_s, exp_f):
+    """RMS surface by both rules, runout where 2 mm deep, height at the wall and failure line
+    of the grains' final positions ``x1g`` (n, 2), started at ``x0g`` (the same order), at
+    spacing ``d``, against the measured surface ``exp_s`` and failure line ``exp_f``; any
+    code's particles, so that a peer's deposit is read by the same rules."""
+    xg = x1g[has_neighbour(x1g, 1.1 * d)]
     xs, top = surface(xg, d, max(xg[:, 0].max(), exp_s[:, 0].max()) + 4 * d)
     sim_at = np.interp(exp_s[:, 0], xs, top, right=0.0)
     rms = float(np.sqrt(np.mean((sim_at - exp_s[:, 1]) ** 2)))
     # the envelope rule: the highest grain top in 5 mm bins, every grain counted
-    xe, tope = surface(x1[gran], d, max(x1[gran][:, 0].max(), exp_s[:, 0].max()) + 5e-3,
-                       width=5e-3)
+    xe, tope = surface(x1g, d, max(x1g[:, 0].max(), exp_s[:, 0].max()) + 5e-3, width=5e-3)
     rms_env = float(np.sqrt(np.mean((np.interp(exp_s[:, 0], xe, tope, right=0.0)
                                      - exp_s[:, 1]) ** 2)))
     exp_end = float(exp_s[np.flatnonzero(exp_s[:, 1] >= 2e-3)[-1], 0])
@@ -130,14 +139,14 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
     thin = np.flatnonzero(top < 2e-3)
     sim_end = float(xs[thin[0] - 1] + d) if len(thin) and thin[0] > 0 else float(xs[-1] + d)
     # failure line: top of the grains that moved less than 1 mm, per bin inside the column
-    moved = np.hypot(*(x1[gran] - x0g).T)
-    still = x1[gran][moved < 1e-3]
+    moved = np.hypot(*(x1g - x0g).T)
+    still = x1g[moved < 1e-3]
     fx, ftop = surface(still, d, L0)
     ok = ftop > 0
     ang_sim, sl, ic = line_angle(fx[ok], ftop[ok] - d / 2, H0)
     ang_exp, esl, eic = line_angle(exp_f[:, 0], exp_f[:, 1], H0)
     return {
-        "tb": tb, "Ek": ek, "rms_mm": 1e3 * rms, "rms_env_mm": 1e3 * rms_env, "runout_m": runout, "runout_exp_m": exp_end,
+        "rms_mm": 1e3 * rms, "rms_env_mm": 1e3 * rms_env, "runout_exp_m": exp_end,
         "runout_2mm_m": sim_end,
         "wall_height_m": float(top[0]), "wall_height_exp_m": float(exp_s[0, 1]),
         "failure_angle_deg": float(ang_sim), "failure_angle_exp_deg": float(ang_exp),

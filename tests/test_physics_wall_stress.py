@@ -1,9 +1,10 @@
 """Walls that carry the grains' stress (psph.physics.wall_stress, D34): a boundary particle's
-pressure is its granular neighbours' extrapolated hydrostatically, its density and volume
-follow from it; with no grain near it carries nothing; it never pulls."""
+pressure is its granular neighbours' extrapolated hydrostatically, its deviator theirs at the
+same ratio to it, its density and volume follow from it; with no grain near it carries
+nothing; it never pulls."""
 import numpy as np
 
-from psph.physics.wall_stress import extrapolated_pressure
+from psph.physics.wall_stress import extrapolated_stress
 
 RHO0, B, G = 1700.0, 1700.0 * 60.0 ** 2, 9.81
 
@@ -38,19 +39,43 @@ def test_a_wall_under_a_hydrostatic_layer_carries_its_continuation_and_nothing_a
     m = np.full(len(x), RHO0 * 1e-6)
     vol = m / rho
     offsets, nbr, w = rows_of(kind, x, 2.6e-3)
-    p_g, rho_g = p[:n_g].copy(), rho[:n_g].copy()
-    extrapolated_pressure(len(x), kind, x, p, rho, vol, m, offsets, nbr, w, (0.0, -G, RHO0, B))
+    # a layer at a fixed stress ratio: s = (-0.2, 0.2, 0.3) P (a sheared K0-like state)
+    ratio = np.array([-0.2, 0.2, 0.3])
+    s = np.where(kind[:, None] == 0, ratio * p[:, None], 7.0)
+    p_g, rho_g, s_g = p[:n_g].copy(), rho[:n_g].copy(), s[:n_g].copy()
+    extrapolated_stress(len(x), kind, x, p, s, rho, vol, m, offsets, nbr, w, (0.0, -G, RHO0, B))
     wall = slice(n_g, len(x) - 1)
     np.testing.assert_allclose(p[wall], RHO0 * G * (top - x[wall, 1]), rtol=1e-12)
+    # the wall's deviator keeps the grains' ratio at its own (higher) pressure
+    np.testing.assert_allclose(s[wall], ratio * p[wall][:, None], rtol=1e-12)
+    # so the wall passes more shear than the deepest grains hold (it lies deeper)
+    assert np.all(s[wall, 2] > 0.3 * RHO0 * G * (top - 0.5e-3))
     np.testing.assert_allclose(rho[wall], RHO0 * (1.0 + p[wall] / B), rtol=1e-15)
     np.testing.assert_allclose(vol[wall], m[wall] / rho[wall], rtol=1e-15)
-    assert p[-1] == 0.0 and rho[-1] == RHO0
+    assert p[-1] == 0.0 and rho[-1] == RHO0 and np.all(s[-1] == 0.0)
     # the grains' own state is read, never written
     np.testing.assert_array_equal(p[:n_g], p_g)
     np.testing.assert_array_equal(rho[:n_g], rho_g)
+    np.testing.assert_array_equal(s[:n_g], s_g)
     # upside down (a roof over the grains), the continuation is a pull: clipped to 0
     p2 = np.where(kind == 0, 10.0, 0.0)
     rho2 = np.full(len(x), RHO0)
-    extrapolated_pressure(len(x), kind, x, p2, rho2, vol, m, offsets, nbr, w,
-                          (0.0, +1e4, RHO0, B))
-    assert np.all(p2[wall] == 0.0)
+    s2 = np.where(kind[:, None] == 0, np.full(3, 3.0), 0.0)
+    extrapolated_stress(len(x), kind, x, p2, s2, rho2, vol, m, offsets, nbr, w,
+                        (0.0, +1e4, RHO0, B))
+    assert np.all(p2[wall] == 0.0) and np.all(s2[wall] == 0.0)
+
+
+def test_grains_without_pressure_give_the_wall_no_deviator():
+    # disconnected grains (P = 0, a deviator left over) over a floor particle: the wall
+    # carries neither pressure (no weight above) nor shear
+    x = np.array([[0.0, 0.5e-3], [1e-3, 0.5e-3], [0.5e-3, -0.5e-3]])
+    kind = np.array([0, 0, 1], np.int8)
+    p = np.zeros(3)
+    s = np.array([[0.0, 0.0, 5.0], [0.0, 0.0, 5.0], [0.0, 0.0, 0.0]])
+    rho = np.full(3, RHO0)
+    m = np.full(3, RHO0 * 1e-6)
+    vol = m / rho
+    offsets, nbr, w = rows_of(kind, x, 2.6e-3)
+    extrapolated_stress(3, kind, x, p, s, rho, vol, m, offsets, nbr, w, (0.0, 0.0, RHO0, B))
+    assert p[2] == 0.0 and np.all(s[2] == 0.0)

@@ -2,9 +2,10 @@
 average of the granular neighbours' deviators, so that a wall resists shear as the material
 does (``scene.wall_stress = "mirror"``, the default), or no deviator (``"pressure"``); or the
 grains' whole stress passed on (``"extrapolated"``, D34, after Adami, Hu & Adams 2012): the
-Shepard average of the grains' deviators and of their pressure with the hydrostatic
-difference to the wall particle, so that a wall carries what the grains next to it carry and
-holds no pressure of its own history."""
+Shepard average of the grains' pressure with the hydrostatic difference to the wall particle,
+and the Shepard average of their deviators scaled to that pressure, so that a wall carries
+what the grains next to it carry, their friction included, and holds no pressure of its own
+history."""
 from __future__ import annotations
 
 import numba as nb
@@ -26,26 +27,42 @@ KEYS = {
 
 
 @nb.njit(cache=True)
-def extrapolated_pressure(n, kind, x, p, rho, vol, m, offsets, nbr, w, prm):
-    """P_w = max(0, sum_f W_wf (P_f + rho_f g . (x_w - x_f)) / sum_f W_wf) over the granular
-    neighbours f of every boundary particle w held (Adami et al. 2012, (27), a wall at rest),
-    then rho_w = rho0 (1 + P_w / B) and S_w = m_w / rho_w; P_w = 0, rho_w = rho0 with no
-    grain inside h.  ``prm`` = (g_x, g_y, rho0, B).  Only boundary rows are written and only
-    granular rows read, so every rank gives a wall particle the same values."""
+def extrapolated_stress(n, kind, x, p, s, rho, vol, m, offsets, nbr, w, prm):
+    """sigma_w = (P_w / P_bar) sigma_bar on every boundary particle w held (D34):
+    P_w = max(0, sum_f W_wf (P_f + rho_f g . (x_w - x_f)) / sum_f W_wf) over its granular
+    neighbours f (Adami et al. 2012, (27), a wall at rest), P_bar and s_bar the Shepard means
+    of their P and s, and s_w = (P_w / P_bar) s_bar (0 where P_bar <= 0): the wall carries the
+    grains' stress ratio s/P at its own, extrapolated pressure.  Then rho_w = rho0 (1 + P_w/B)
+    and S_w = m_w / rho_w; P_w = 0, s_w = 0, rho_w = rho0 with no grain inside h.
+    ``prm`` = (g_x, g_y, rho0, B).  Only boundary rows are written and only granular rows
+    read, so every rank gives a wall particle the same values."""
     gx, gy, rho0, b = prm
     for i in range(n):
         if kind[i] == 0:
             continue
         wsum = 0.0
         acc = 0.0
+        pbar = 0.0
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
         for k in range(offsets[i], offsets[i + 1]):
             j = nbr[k]
             if kind[j] == 0 and w[k] != 0.0:
                 wk = w[k]
                 wsum += wk
+                pbar += wk * p[j]
+                s0 += wk * s[j, 0]
+                s1 += wk * s[j, 1]
+                s2 += wk * s[j, 2]
                 acc += wk * (p[j] + rho[j] * (gx * (x[i, 0] - x[j, 0])
                                               + gy * (x[i, 1] - x[j, 1])))
         pw = max(acc / wsum, 0.0) if wsum > 0.0 else 0.0
+        # (P_w / P_bar) s_bar = P_w sum W s / sum W P
+        f = pw / pbar if pbar > 0.0 else 0.0
+        s[i, 0] = f * s0
+        s[i, 1] = f * s1
+        s[i, 2] = f * s2
         p[i] = pw
         rho[i] = rho0 * (1.0 + pw / b)
         vol[i] = m[i] / rho[i]
@@ -100,8 +117,9 @@ class PressureOnly(Component):
 
 
 class Extrapolated(Component):
-    """``scene.wall_stress = "extrapolated"`` (D34): the grains' deviator (as ``"mirror"``)
-    and their pressure, extrapolated hydrostatically, on every boundary particle."""
+    """``scene.wall_stress = "extrapolated"`` (D34): the grains' pressure extrapolated
+    hydrostatically, and their deviator at the same ratio to it, on every boundary
+    particle."""
 
     name = "extrapolated wall stress"
     KEYS = KEYS
@@ -114,12 +132,11 @@ class Extrapolated(Component):
     def apply(self, st) -> None:
         """Set the boundary particles' deviator, pressure, density and volume."""
         p, nl = st.parts, st.nlist
-        mirror_pass(p.n, p.kind, p.s, nl.offsets, nl.nbr, nl.w)
-        extrapolated_pressure(p.n, p.kind, p.x, p.p, p.rho, p.vol, p.m, nl.offsets, nl.nbr,
-                              nl.w, self.prm)
+        extrapolated_stress(p.n, p.kind, p.x, p.p, p.s, p.rho, p.vol, p.m, nl.offsets,
+                            nl.nbr, nl.w, self.prm)
 
     def passes(self, *args) -> list[Pass]:
         return [Pass("wall stress", "pair", ("kind", "x", "s", "p", "rho", "m", "w"),
                      ("s_wall", "p", "rho", "vol"), self.apply,
-                     "the boundary rows' s, P, rho and S from the grains' (D34, Adami et al. "
-                     "2012)", "stress")]
+                     "the boundary rows' P (Adami et al. 2012), s = (P/P_bar) s_bar, rho and "
+                     "S from the grains' (D34)", "stress")]
