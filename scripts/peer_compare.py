@@ -145,11 +145,7 @@ def psph_column(scheme, repeats, extra=()):
             launch(path, ov, os.path.join(ROOT, "run", "bui2008.toml"))
             with h5py.File(path, "r") as f:
                 walls.append(float(f.attrs["wall_s"]))
-                names = sorted(f["snapshots"])
-                g0, g1 = f["snapshots"][names[0]], f["snapshots"][names[-1]]
-                o0, o1 = np.argsort(g0["id"][:]), np.argsort(g1["id"][:])
-                gran = g1["kind"][:][o1] == 0
-                x0, x1 = g0["x"][:][o0][gran], g1["x"][:][o1][gran]
+            x0, x1, _ = validate_bui.first_and_last_grains(path)
     return walls, x0, x1
 
 

@@ -46,9 +46,9 @@ def main():
                     help="sph.scheme values, each swept over the same grid, in one figure")
     args = parse_sweep_args(ap)
     grid = list(itertools.product(args.schemes, args.d, args.cs))
-    jobs = [dict(path=os.path.join(args.outdir, f"sve{args.tag}-{sc}-d{d:g}-cs{cs:g}.h5"
-                                   if len(args.schemes) > 1 else
-                                   os.path.join(args.outdir, f"sve{args.tag}-d{d:g}-cs{cs:g}.h5")),
+    # one scheme keeps the file names of a sweep without --schemes
+    named = (lambda sc: f"-{sc}") if len(args.schemes) > 1 else (lambda sc: "")
+    jobs = [dict(path=os.path.join(args.outdir, f"sve{args.tag}{named(sc)}-d{d:g}-cs{cs:g}.h5"),
                  reuse=args.reuse,
                  overrides=[f"sph.scheme={sc}", f"sph.d={d!r}", f"sph.cs={cs!r}",
                             f"time.tb_end={args.tb!r}", "output.snapshot_every_tb=1.0",

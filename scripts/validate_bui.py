@@ -106,18 +106,23 @@ def has_neighbour(x, radius):
 def evaluate(path, d, L0, H0, exp_s, exp_f):
     """The measures of run file ``path`` against the measured surface ``exp_s`` and failure
     line ``exp_f`` (:func:`evaluate_positions`), with its t_b, E_k and connected front."""
+    x0, x1, tb = first_and_last_grains(path)
+    with h5py.File(path, "r") as f:
+        runout = float(f["diagnostics/runout"][-1])
+        ek = float(f["diagnostics/Ek"][-1])
+    return {"tb": tb, "Ek": ek, "runout_m": runout,
+            **evaluate_positions(x0, x1, d, L0, H0, exp_s, exp_f)}
+
+
+def first_and_last_grains(path):
+    """(first, last positions of the granular particles, in id order; t_b of the last) of the
+    snapshots of run file ``path``."""
     with h5py.File(path, "r") as f:
         names = sorted(f["snapshots"])
         g0, g1 = f["snapshots"][names[0]], f["snapshots"][names[-1]]
         o0, o1 = np.argsort(g0["id"][:]), np.argsort(g1["id"][:])
-        kind = g1["kind"][:][o1]
-        x0, x1 = g0["x"][:][o0], g1["x"][:][o1]
-        tb = float(g1.attrs["tb"])
-        runout = float(f["diagnostics/runout"][-1])
-        ek = float(f["diagnostics/Ek"][-1])
-    gran = kind == 0
-    return {"tb": tb, "Ek": ek, "runout_m": runout,
-            **evaluate_positions(x0[gran], x1[gran], d, L0, H0, exp_s, exp_f)}
+        gran = g1["kind"][:][o1] == 0
+        return g0["x"][:][o0][gran], g1["x"][:][o1][gran], float(g1.attrs["tb"])
 
 
 def evaluate_positions(x0g, x1g, d, L0, H0, exp_s, exp_f):
