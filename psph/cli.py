@@ -9,15 +9,16 @@ import argparse
 import os
 import sys
 
-#: The built-in default scene: the paper's column (geometry, kernel) at a coarser resolution
-#: and a softer sound speed, with the schema's recommended stress model, mu(I) with the
-#: strain-rate correction, and its contact laws (D27, D30; docs/validation.md §6), run to
-#: t_b = 6, by which the sand has come to rest (E_k below 1e-3 of its peak).  It adds the
-#: non-affine viscosity (D29) at zeta = 0.02, which stops the deposit's surface avalanche by
-#: t_b = 4; the schema leaves D29 off, since it moves the failure line of Bui et al.'s rod
-#: collapse (run/bui2008.toml) 16-17 deg from the measured (docs/model.md, D29).  About a
-#: minute and a half on one core.  run/paper_column.toml holds the paper's settings and its
-#: hypoplastic model as printed.
+#: The built-in default scene: the paper's column (geometry) at a coarser resolution and a
+#: softer sound speed, with the schema's recommended stress model, mu(I) with the strain-rate
+#: correction, run to t_b = 6.  In the default full-stress scheme (D32) it has no per-grain
+#: law and is at rest by t_b 5.5 (docs/validation.md §9); in the paper's scheme
+#: (``--set sph.scheme=paper``) it keeps the contact laws (D27, D30) and adds the non-affine
+#: viscosity (D29) at zeta = 0.02, which stops the deposit's surface avalanche by t_b = 4
+#: (the schema leaves D29 off, since it moves the failure line of Bui et al.'s rod collapse,
+#: run/bui2008.toml, 16-17 deg from the measured; docs/model.md, D29).  About two minutes on
+#: one core.  run/paper_column.toml holds the paper's settings and its hypoplastic model as
+#: printed.
 DEFAULT_SCENE = {
     "sph": {"d": 1.4e-3, "cs": 60.0, "nonaffine_visc": 0.02},
     "time": {"tb_end": 6.0},
@@ -28,7 +29,8 @@ def default_scene(overrides=()) -> dict:
     """The built-in default scene for the scheme that the ``section.key=value`` strings
     ``overrides`` choose: :data:`DEFAULT_SCENE` for the paper's; without D29 for the
     full-stress scheme (D32), which has no per-grain laws."""
-    scheme = "paper"
+    from .config import CORE_SCHEMA
+    scheme = CORE_SCHEMA["sph"]["scheme"].default
     for text in overrides:
         name, _, value = text.partition("=")
         if name.strip() == "sph.scheme":

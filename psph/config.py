@@ -85,13 +85,14 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
     },
     "sph": {
         "d": Key(0.78e-3, float, "m", "particle diameter = initial spacing", positive),
-        "scheme": Key("paper", str, "-",
-                      "discretisation: the paper's (its combined kernel at h = 1.1 d, the "
-                      "lattice-calibrated mass, D3) or 'full_stress', the field's "
-                      "full-stress SPH (Wendland C2 at h = 2.6 d, mass rho0 per unit area, "
-                      "no density floor, no per-grain laws; docs/model.md D32): the scheme "
-                      "sets the defaults of the keys in SCHEME_PRESETS that a scene leaves "
-                      "out", None, ("paper", "full_stress")),
+        "scheme": Key("full_stress", str, "-",
+                      "discretisation: 'full_stress', the field's full-stress SPH (Wendland "
+                      "C2 at h = 2.6 d, mass rho0 per unit area, no density floor, no "
+                      "per-grain laws; docs/model.md D32), the recommended one, or 'paper', "
+                      "the paper's (its combined kernel at h = 1.1 d, the lattice-calibrated "
+                      "mass, D3): the scheme sets the defaults of the keys in "
+                      "SCHEME_PRESETS that a scene leaves out", None,
+                      ("full_stress", "paper")),
         "h_over_d": Key(1.1, float, "-", "smoothing length h = a_s d (support radius)",
                         lambda v: None if 1.0 < v <= 3.0 else "must lie in (1, 3]"),
         "cs": Key(600.0, float, "m/s", "sound speed Cs; B = rho0 Cs^2", positive),
@@ -150,6 +151,10 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
     },
 }
 
+
+#: The largest Courant number the full-stress scheme accepts (D32: the default scene at rest
+#: at 0.4 and 0.5 alike, still moving at 0.55).
+FULL_STRESS_CFL_MAX = 0.5
 
 #: sph.scheme -> the defaults it sets, "section.key" -> value, for every key that no scene
 #: file, data or override gives (docs/config.md; D32).  The full-stress scheme's per-grain
@@ -507,6 +512,11 @@ def _check_consistency(cfg: Config, source: str) -> None:
     if d > min(sc.length, sc.height) / 8:
         raise ConfigError(f"{source}: sph.d = {d!r}: must be at most 1/8 of the column's "
                           f"smaller side ({min(sc.length, sc.height)!r} m) to resolve it")
+    if cfg.sph.scheme == "full_stress" and cfg.sph.cfl > FULL_STRESS_CFL_MAX:
+        raise ConfigError(f"{source}: sph.cfl = {cfg.sph.cfl!r}: the full-stress scheme's "
+                          f"stress dissipation (D33) is a forward-Euler step, stable to "
+                          f"{FULL_STRESS_CFL_MAX} (a column at 0.55 never comes to rest): use "
+                          f"at most {FULL_STRESS_CFL_MAX}")
     if cfg.sph.scheme == "full_stress" and cfg.sph.density != "continuity":
         raise ConfigError(f"{source}: sph.density = {cfg.sph.density!r}: the full-stress "
                           f"scheme (sph.scheme) integrates the continuity equation; use "

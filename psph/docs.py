@@ -264,18 +264,18 @@ def output_page() -> str:
 
 #: The pipelines drawn in docs/architecture.md: (what, scene file or None, overrides).
 PIPELINES = [
-    ("the built-in default scene (`python -m psph`: μ(I), D29, the contact law)", None, []),
-    ("`run/paper_column.toml` (the paper's hypoplastic model, no contact law)",
+    ("the built-in default scene (`python -m psph`: μ(I), the full-stress scheme: Wendland C2 "
+     "at 2.6 d, the stress dissipation, the extrapolated walls; D32-D34)", None, []),
+    ("the built-in default scene with the paper's scheme (`--set sph.scheme=paper`: μ(I), "
+     "D29, the contact law)", None, ["sph.scheme=paper"]),
+    ("`run/paper_column.toml` (the paper's scheme and hypoplastic model, no contact law)",
      "run/paper_column.toml", []),
-    ("the built-in default scene with the full-stress scheme (`--set sph.scheme=full_stress`: "
-     "Wendland C2 at 2.6 d, the stress dissipation, the extrapolated walls; D32-D34)", None,
-     ["sph.scheme=full_stress"]),
-    ("the built-in default scene with summation density, the full gradient correction and "
-     "no-slip walls "
-     "(`--set sph.density='\"summation\"' --set sph.gradient_correction='\"all\"' "
-     "--set scene.wall_velocity='\"no_slip\"'`)", None,
-     ['sph.density="summation"', 'sph.gradient_correction="all"',
-      'scene.wall_velocity="no_slip"']),
+    ("the paper's scheme on the built-in default scene with summation density, the full "
+     "gradient correction and no-slip walls "
+     "(`--set sph.scheme=paper --set sph.density='\"summation\"' "
+     "--set sph.gradient_correction='\"all\"' --set scene.wall_velocity='\"no_slip\"'`)",
+     None, ["sph.scheme=paper", 'sph.density="summation"', 'sph.gradient_correction="all"',
+            'scene.wall_velocity="no_slip"']),
 ]
 
 #: The markers of the generated part of docs/architecture.md.

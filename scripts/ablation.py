@@ -39,8 +39,9 @@ VARIANTS = [
 ]
 
 
-#: the departures are the paper's model's: pinned, as the schema's default is now mu(I)
-PAPER = ['material.model="hypoplastic"']
+#: the departures are the paper's scheme's and model's: pinned, as the schema's defaults are
+#: now the full-stress scheme and mu(I)
+PAPER = ['sph.scheme="paper"', 'material.model="hypoplastic"']
 
 
 def collapse(overrides, tb_end=3.5):

@@ -133,8 +133,8 @@ def bench_size(args, dist, n) -> dict:
     d = d_for(n)
     # the paper's column and model, as every figure of docs/performance.md (the schema's
     # default model is now mu(I)); --set material.model=... times another
-    cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", 'material.model="hypoplastic"',
-                      *args.overrides])
+    cfg = load(None, [f"sph.d={d!r}", f"sph.cs={args.cs!r}", 'sph.scheme="paper"',
+                      'material.model="hypoplastic"', *args.overrides])
     ids, kind, values = initial_share(cfg, dist)
     if args.order == "morton":
         perm = morton_order(values["x"], 2.0 * d)

@@ -39,8 +39,8 @@ def main():
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args()
     d = math.sqrt(0.1 * 0.05 / (args.n * math.sqrt(3) / 2))
-    cfg = load(None, [f"sph.d={d!r}", "sph.cs=30.0", 'material.model="hypoplastic"',
-                      *args.overrides])
+    cfg = load(None, [f"sph.d={d!r}", "sph.cs=30.0", 'sph.scheme="paper"',
+                      'material.model="hypoplastic"', *args.overrides])
     dist = Distributor()
     sim = Simulation(cfg, dist, *initial_share(cfg, dist))
     for _ in range(20):

@@ -2,7 +2,7 @@
 
 Usage: mpirun -n 2 .venv/bin/python scripts/halo_probe.py [--set KEY=VALUE ...]
 
-Runs the default scene (with the overrides) and, on every rank, puts a barrier in front of
+Runs the default scene in the paper's scheme (with the overrides) and, on every rank, puts a barrier in front of
 the step's two synchronisations, the reduction of the CFL speed (``Distributor.max3``) and
 the posting of the ghost refresh (``Distributor.start_refresh``). The time in each barrier is
 the wait for the slower rank; the time after it is the operation itself with both ranks
@@ -51,7 +51,7 @@ def main() -> None:
     dist.start_refresh = timed("refresh", start)
     dist.finish_refresh = timed("finish", finish, barrier=False)
     dist.max3 = timed("reduction", max3)
-    cfg = load(None, args.overrides, data=DEFAULT_SCENE)
+    cfg = load(None, ['sph.scheme="paper"', *args.overrides], data=DEFAULT_SCENE)
     summary = run(cfg, dist, None, quiet=True)
     rows = dist.allgather((tot, count))
     if dist.rank == 0:

@@ -92,9 +92,9 @@ def psph(workdir, name, sets, ranks=1, scene=None, oversubscribe=False) -> Run:
     t0 = time.perf_counter()
     r = launch(path, sets, os.path.join(ROOT, scene) if scene else None, ranks, ok=(0, 3))
     wall = time.perf_counter() - t0
-    from psph.cli import DEFAULT_SCENE
+    from psph.cli import default_scene
     cfg = load(os.path.join(ROOT, scene) if scene else None, sets,
-               data=None if scene else DEFAULT_SCENE)
+               data=None if scene else default_scene(sets))
     return Run(r.returncode, r.stderr, path, cfg, wall)
 
 
@@ -285,10 +285,11 @@ def strips_8(workdir):
 
 
 def courant_09(workdir):
-    """sph.cfl = 0.9, which the configuration accepts: the energy guard (or another) names
-    the blow-up and the run exits 3; no run ends "done" with garbage."""
-    sets = ["sph.d=2.5e-3", "sph.cs=20.0", "sph.cfl=0.9", "time.tb_end=4",
-            "time.diag_every=50"]
+    """sph.cfl = 0.9, which the paper's scheme accepts: the energy guard (or another) names
+    the blow-up and the run exits 3; no run ends "done" with garbage.  (The full-stress
+    scheme refuses a Courant number above 0.5 before any work, tests/test_config.py.)"""
+    sets = ['sph.scheme="paper"', "sph.d=2.5e-3", "sph.cs=20.0", "sph.cfl=0.9",
+            "time.tb_end=4", "time.diag_every=50"]
     run = psph(workdir, "cfl09", sets, ranks=2)
     if run.rc == 3 and run.guard_line():
         return Outcome(True, f"stopped, exit 3: {run.diagnosis()}")

@@ -3,7 +3,8 @@
 Usage: .venv/bin/python scripts/scaling.py [--ranks 1 2] [--tb 1.0] [--set KEY=VALUE ...]
                                            [--json FILE]
 
-Runs ``mpirun -n N .venv/bin/python -m psph --quiet`` on the default scene (or ``--scene``)
+Runs ``mpirun -n N .venv/bin/python -m psph --quiet`` on the default scene in the paper's
+scheme (``--set sph.scheme=full_stress`` for the other; or ``--scene``)
 for each N, one after another, and reports the wall time of the step loop, the speed-up
 against the first rank count (a ratio of runs made in this one invocation), and the share of
 step time spent in halo exchange (including the per-step reduction, so waiting for the
@@ -29,7 +30,8 @@ from psph.config import load
 from psph.decomposition import Distributor
 from psph.driver import run
 args = json.loads(sys.argv[1])
-cfg = load(args["scene"], args["overrides"], data=None if args["scene"] else DEFAULT_SCENE)
+cfg = load(args["scene"], (['sph.scheme="paper"'] if not args["scene"] else []) + args["overrides"],
+           data=None if args["scene"] else DEFAULT_SCENE)
 dist = Distributor()
 s = run(cfg, dist, None, quiet=True)
 if dist.rank == 0:

@@ -27,7 +27,8 @@ from psph.driver import initial_share
 from psph.integrator import Simulation
 
 SCENES = {
-    "default": (None, []),
+    # the paper's scheme on the built-in default scene (its D29), then the shipped scenes
+    "default": (None, ['sph.scheme="paper"']),
     "paper_column": ("run/paper_column.toml", []),
     "bui2008": ("run/bui2008.toml", []),
     "channel_column": ("run/channel_column.toml", []),
@@ -38,11 +39,14 @@ SCENES = {
                                               "material.psi_deg=10.0", "material.k0=0.7"]),
     # a scene of bodies and named boundaries, with a gate
     "chute_obstacle": ("run/chute_obstacle.toml", []),
-    # the full-stress scheme (D32-D34), on the default scene and on Bui's walls (the scene's
-    # h and contact friction are the paper's scheme's: set to the full-stress scheme's)
-    "full_stress": (None, ['sph.scheme="full_stress"']),
+    # the full-stress scheme (D32-D34), the default, on the default scene and on Bui's walls
+    # (run/bui2008.toml's scheme, h and contact friction are the paper's: set to the
+    # full-stress scheme's)
+    "full_stress": (None, []),
     "full_stress_bui2008": ("run/bui2008.toml", ['sph.scheme="full_stress"', "sph.h_over_d=2.6",
                                                  "contact.friction=0.0"]),
+    # bodies, named boundaries and a gate with the full-stress scheme
+    "full_stress_chute_obstacle": ("run/chute_obstacle.toml", ['sph.scheme="full_stress"']),
 }
 FIELDS = ("x", "v", "vp", "s", "rho", "rhop", "p", "m", "kind")
 

@@ -26,16 +26,22 @@ from psph.integrator import Simulation
 
 TINY = ["sph.d=5e-3", "scene.length=0.06", "scene.height=0.04", "time.tb_end=0.01"]
 
-#: The variants whose kernels differ (the rest are arguments of the same kernels).
+PAPER = 'sph.scheme="paper"'
+
+#: The variants whose kernels differ (the rest are arguments of the same kernels): the
+#: full-stress scheme (the default) and the paper's.
 VARIANTS = [
     [],
-    ['material.model="hypoplastic"'],
-    ['material.model="hypoplastic"', 'material.deviator="maxwell"'],
     ['material.model="drucker_prager"', "material.psi_deg=10.0", "material.k0=0.7"],
-    ['sph.density="summation"', 'sph.gradient_correction="all"'],
-    ["sph.nonaffine_visc=0.05", "contact.friction_neighbours=3",
-     "scene.channel_width=0.1", 'scene.wall_velocity="no_slip"'],
     ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.slope_deg=20"],
+    [PAPER],
+    [PAPER, 'material.model="hypoplastic"'],
+    [PAPER, 'material.model="hypoplastic"', 'material.deviator="maxwell"'],
+    [PAPER, 'material.model="drucker_prager"', "material.psi_deg=10.0", "material.k0=0.7"],
+    [PAPER, 'sph.density="summation"', 'sph.gradient_correction="all"'],
+    [PAPER, "sph.nonaffine_visc=0.05", "contact.friction_neighbours=3",
+     "scene.channel_width=0.1", 'scene.wall_velocity="no_slip"'],
+    [PAPER, "scene.periodic_x=true", 'scene.walls=["floor"]', "scene.slope_deg=20"],
 ]
 
 

@@ -7,11 +7,12 @@ from psph.config import load
 
 @pytest.fixture
 def small_cfg():
-    """A coarse column: fast, still many particles per side.  The paper's hypoplastic model,
-    for which the tests that use it were sized (the schema's default is mu(I))."""
+    """A coarse column: fast, still many particles per side.  The paper's scheme and its
+    hypoplastic model, for which the tests that use it were sized (the schema's defaults are
+    the full-stress scheme and mu(I))."""
     def make(*overrides):
-        return load(None, ["sph.d=2.5e-3", "sph.cs=20.0", 'material.model="hypoplastic"',
-                           *overrides])
+        return load(None, ["sph.d=2.5e-3", "sph.cs=20.0", 'sph.scheme="paper"',
+                           'material.model="hypoplastic"', *overrides])
     return make
 
 

@@ -10,8 +10,10 @@ RUN_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 
 def test_defaults_resolve_and_derived_values():
     cfg = load()
+    assert cfg.sph.scheme == "full_stress"
     assert cfg.rho0 == pytest.approx(0.65 * 2650.0)
-    assert cfg.h == pytest.approx(1.1 * 0.78e-3)
+    assert cfg.h == pytest.approx(2.6 * 0.78e-3)
+    assert load(None, ['sph.scheme="paper"']).h == pytest.approx(1.1 * 0.78e-3)
     assert cfg.t_scale == pytest.approx((0.05 / 9.81) ** 0.5)
 
 
@@ -92,8 +94,8 @@ def test_dilatancy_and_k0_checks(overrides, words):
     (["material.mu_s=0.5"], [], ""),
     (["material.model=\"drucker_prager\"", "material.deviator=\"paper\"",
       "material.visc_cap=1.0"], ["material.deviator", "material.visc_cap"], "hypoplastic"),
-    (["sph.density=\"summation\"", "sph.density_floor=false"], ["sph.density_floor"],
-     "continuity density"),
+    (["sph.scheme=\"paper\"", "sph.density=\"summation\"", "sph.density_floor=false"],
+     ["sph.density_floor"], "continuity density"),
     (["scene.side_wall_friction_deg=20"], ["scene.side_wall_friction_deg"],
      "side-wall friction"),
 ])
@@ -136,11 +138,16 @@ def test_scene_files_load(name):
 
 def test_walls_thinner_than_the_kernel_are_refused():
     # h - d/2 past the face must be covered: 1 layer for h = 1.1 d and 1.3 d, 3 for 2.6 d
-    load(None, ["scene.wall_layers=1"])
-    load(None, ["scene.wall_layers=1", "sph.h_over_d=1.3"])
+    paper = 'sph.scheme="paper"'
+    load(None, [paper, "scene.wall_layers=1"])
+    load(None, [paper, "scene.wall_layers=1", "sph.h_over_d=1.3"])
     with pytest.raises(ConfigError, match="scene.wall_layers = 2: .* at least 3"):
-        load(None, ["sph.h_over_d=2.6"])
-    load(None, ["sph.h_over_d=2.6", "scene.wall_layers=3"])
+        load(None, [paper, "sph.h_over_d=2.6"])
+    load(None, [paper, "sph.h_over_d=2.6", "scene.wall_layers=3"])
+    # the full-stress scheme's 2.6 d and 3 layers by default; 2 are refused
+    load(None)
+    with pytest.raises(ConfigError, match="scene.wall_layers = 2: .* at least 3"):
+        load(None, ["scene.wall_layers=2"])
 
 
 def test_the_recommended_model_is_the_default_and_auto_picks_its_correction():
@@ -159,9 +166,10 @@ def test_the_full_stress_scheme_sets_its_defaults_and_a_given_key_wins(tmp_path)
     """sph.scheme chooses the defaults of its discretisation (SCHEME_PRESETS); a key that the
     scene or an override gives is kept; the resolved configuration reloads to the same
     values (a restart's stored configuration is not re-preset)."""
-    paper = load()
+    paper = load(None, ["sph.scheme=\"paper\""])
     assert (paper.sph.kernel, paper.sph.h_over_d, paper.scene.wall_layers) == \
         ("normalised", 1.1, 2)
+    assert load().as_dict() == load(None, ["sph.scheme=\"full_stress\""]).as_dict()
     full = load(None, ["sph.scheme=\"full_stress\""])
     assert (full.sph.kernel, full.sph.h_over_d, full.scene.wall_layers) == \
         ("wendland_c2", 2.6, 3)
@@ -176,6 +184,14 @@ def test_the_full_stress_scheme_sets_its_defaults_and_a_given_key_wins(tmp_path)
     assert again.as_dict() == mine.as_dict()
 
 
+def test_the_full_stress_scheme_refuses_a_courant_number_past_its_stability():
+    load(None, ["sph.cfl=0.5"])
+    load(None, ['sph.scheme="paper"', "sph.cfl=0.9"])
+    with pytest.raises(ConfigError, match="sph.cfl = 0.55: .*at most 0.5") as exc:
+        load(None, ["sph.cfl=0.55"])
+    assert "\n" not in str(exc.value)
+
+
 def test_the_full_stress_scheme_refuses_summation_density():
     with pytest.raises(ConfigError, match="sph.density = 'summation'.*continuity"):
         load(None, ["sph.scheme=\"full_stress\"", "sph.density=\"summation\""])
@@ -183,9 +199,12 @@ def test_the_full_stress_scheme_refuses_summation_density():
 
 def test_the_default_scene_of_the_full_stress_scheme_has_no_per_grain_law():
     from psph.cli import DEFAULT_SCENE, default_scene
-    assert default_scene([]) is DEFAULT_SCENE
-    cfg = load(None, ["sph.scheme=full_stress"], data=default_scene(["sph.scheme=full_stress"]))
-    assert cfg.sph.nonaffine_visc == 0.0 and cfg.sph.d == DEFAULT_SCENE["sph"]["d"]
+    assert default_scene(["sph.scheme=paper"]) is DEFAULT_SCENE
+    assert default_scene([]) == default_scene(["sph.scheme=full_stress"])
+    for sets in ([], ["sph.scheme=full_stress"]):
+        cfg = load(None, sets, data=default_scene(sets))
+        assert cfg.sph.nonaffine_visc == 0.0 and cfg.sph.d == DEFAULT_SCENE["sph"]["d"]
+        assert cfg.contact.friction == 0.0 and cfg.contact.damping == 0.0
 
 
 def test_every_scheme_preset_is_a_valid_value_of_its_key():

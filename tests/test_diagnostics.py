@@ -136,17 +136,26 @@ def test_the_floor_force_holds_the_contact_damping_of_a_lone_grain():
     assert damped >= 10
 
 
-def test_a_column_at_rest_in_a_box_weighs_on_the_floor():
-    # the floor's vertical force equals the weight per unit width sum m g within 1 % once
-    # the start-up oscillation has settled, and the side walls push equal and opposite
-    cfg, sim = make(*BOX)
+@pytest.mark.parametrize("scheme", ["paper", "full_stress"])
+def test_a_column_at_rest_in_a_box_weighs_on_the_floor(scheme):
+    # the walls' vertical force equals the weight per unit width sum m g within 1 % once
+    # the start-up oscillation has settled, and the side walls push equal and opposite; the
+    # paper's walls carry no shear (the floor alone holds the weight), the full-stress
+    # scheme's carry the grains' stress ratio (D34): the side walls hold a share, pulled down
+    cfg, sim = make(*BOX, f'sph.scheme="{scheme}"')
     diag = Diagnostics(sim)
     g = sim.parts.owned("kind") == 0
     weight = float(sim.parts.owned("m")[g].sum()) * cfg.scene.g
     f = settled_wall_forces(sim, diag, ("floor", "left", "right"))
     floor, left, right = f["floor"], f["left"], f["right"]
-    assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
-    assert np.abs(-floor[:, 1] / weight - 1.0).max() < 0.02
+    total = floor[:, 1] + left[:, 1] + right[:, 1]
+    assert abs(-total.mean() / weight - 1.0) < 0.01
+    assert np.abs(-total / weight - 1.0).max() < 0.02
+    if scheme == "paper":
+        assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
+    else:
+        assert np.all(left[:, 1] < 0) and np.all(right[:, 1] < 0)
+        np.testing.assert_allclose(left[:, 1], right[:, 1], rtol=0.02)
     assert np.all(left[:, 0] < 0) and np.all(right[:, 0] > 0)     # pushed outwards
     np.testing.assert_allclose(left[:, 0], -right[:, 0], rtol=0.01)
 

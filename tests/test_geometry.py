@@ -75,21 +75,27 @@ def test_a_bend_leaves_no_gap_on_its_outer_side():
     assert dist.min() >= 0.5 * D - 1e-12
 
 
-def test_a_rectangle_body_at_the_column_holds_the_columns_particles():
-    col = load(None, ["sph.d=2.5e-3"])
-    bodies = load(None, [], data={"sph": {"d": 2.5e-3}, "scene": {"column": False},
-                                  "body": [{"shape": "rectangle",
-                                            "points": [[0.0, 0.0], [0.1, 0.05]]}]})
+@pytest.mark.parametrize("scheme", ["paper", "full_stress"])
+def test_a_rectangle_body_at_the_column_holds_the_columns_particles(scheme):
+    col = load(None, ["sph.d=2.5e-3", f"sph.scheme={scheme}"])
+    bodies = load(None, [f"sph.scheme={scheme}"],
+                  data={"sph": {"d": 2.5e-3}, "scene": {"column": False},
+                        "body": [{"shape": "rectangle", "points": [[0.0, 0.0], [0.1, 0.05]]}]})
     a = scene.build(col)
     b = scene.build(bodies)
     xa = a.values["x"][a.kind == 0]
     xb = b.values["x"][b.kind == 0]
     assert len(xa) == len(xb)
     np.testing.assert_allclose(xa[np.lexsort(xa.T)], xb[np.lexsort(xb.T)], atol=1e-12)
-    # the same geostatic start inside it
+    # the same geostatic start inside it; the full-stress scheme's column counts its weight
+    # from its lattice's top (D32), a body from its outline: within half a row of it
     ra = a.values["rho"][a.kind == 0][np.lexsort(xa.T)]
     rb = b.values["rho"][b.kind == 0][np.lexsort(xb.T)]
-    np.testing.assert_allclose(ra, rb, rtol=1e-12)
+    if scheme == "paper":
+        np.testing.assert_allclose(ra, rb, rtol=1e-12)
+    else:
+        half_row = 0.5 * 2.5e-3 * math.sqrt(3.0) / 2.0
+        assert np.abs(ra - rb).max() <= col.rho0 * col.scene.g * half_row / col.sph.cs ** 2
 
 
 def test_a_polygon_body_is_the_lattice_inside_it():
@@ -292,11 +298,13 @@ def test_a_gate_holds_the_column_then_lets_it_go():
     assert diag.record()["runout"] > 0.1 + 0.03       # collapsing once the gate has gone
 
 
-def test_a_column_at_rest_between_a_wall_and_a_named_boundary_balances():
-    # static balance: the floor carries the weight, the two sides push equal and opposite
+@pytest.mark.parametrize("scheme", ["paper", "full_stress"])
+def test_a_column_at_rest_between_a_wall_and_a_named_boundary_balances(scheme):
+    # static balance: the walls carry the weight (the paper's floor alone; the full-stress
+    # scheme's side walls a share, D34), the two sides push equal and opposite
     # (tests/test_diagnostics.py's box, its right wall a named rectangle)
     cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", 'material.model="hypoplastic"',
-                      'material.deviator="maxwell"'], data={
+                      'material.deviator="maxwell"', f"sph.scheme={scheme}"], data={
         "boundary": [{"name": "side", "shape": "rectangle",
                       "points": [[0.1, 0.0], [0.1 + 3 * D, 0.06]]}]})
     dist = serial_dist()
@@ -306,7 +314,9 @@ def test_a_column_at_rest_between_a_wall_and_a_named_boundary_balances():
     weight = float(p.owned("m")[p.owned("kind") == 0].sum()) * cfg.scene.g
     f = settled_wall_forces(sim, diag, ("floor", "left", "side"))
     floor, left, side = f["floor"], f["left"], f["side"]
-    assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
+    assert abs(-(floor[:, 1] + left[:, 1] + side[:, 1]).mean() / weight - 1.0) < 0.01
+    if scheme == "paper":
+        assert abs(-floor[:, 1].mean() / weight - 1.0) < 0.01
     assert np.all(left[:, 0] < 0) and np.all(side[:, 0] > 0.05 * weight)   # pushed outwards
     np.testing.assert_allclose(left[:, 0], -side[:, 0], rtol=0.01)
 

@@ -71,9 +71,10 @@ SMALL = ["sph.d=2.5e-3", "sph.cs=20.0", "time.tb_end=4", "time.diag_every=50"]
 
 #: guard -> the settings that make the small column trip it (each a physical cause)
 TRIGGERS = {
-    # sph.cfl = 0.9, which the configuration accepts, blows the column up (E_p 7 times its
-    # start): named within one diagnostics interval instead of a run that ends "done"
-    "energy rise": ["sph.cfl=0.9"],
+    # sph.cfl = 0.9, which the configuration accepts, blows the paper's column up (E_p 7
+    # times its start): named within one diagnostics interval instead of a run that ends
+    # "done" (the full-stress scheme runs this column to t_b 4 at 0.9 without tripping it)
+    "energy rise": ['sph.scheme="paper"', "sph.cfl=0.9"],
     # a floor no longer than the column: grains run off its end and fall
     "material left the domain": ["scene.floor_length=0.1"],
     # thrown at the floor at 10 m/s, the walls left to the boundary particles alone

@@ -142,7 +142,8 @@ def test_a_layer_at_rest_carries_its_weight_with_the_wendland_kernel():
     # the hook's geostatic check (docs/journal.md): the paper's kernel at 1.1 d holds 0.757
     # of the weight above (the uncorrected gradient's lattice moment, 1.29); Wendland's at
     # 2.6 d 1.026, interquartile range 0.970-1.035 (D31)
-    q1, med, q3 = settled_layer_stress(['sph.kernel="wendland_c2"', "sph.h_over_d=2.6",
+    paper = 'sph.scheme="paper"'
+    q1, med, q3 = settled_layer_stress([paper, 'sph.kernel="wendland_c2"', "sph.h_over_d=2.6",
                                         "scene.wall_layers=3"])
     assert 0.97 < med < 1.05 and q3 - q1 < 0.1
-    assert settled_layer_stress([])[1] < 0.8
+    assert settled_layer_stress([paper])[1] < 0.8

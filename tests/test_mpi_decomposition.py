@@ -108,7 +108,8 @@ def _stepped_alike(extra, probe):
 @pytest.mark.mpi(min_size=2)
 def test_friction_of_grains_with_few_neighbours_is_decomposition_independent():
     # D28 reads the neighbours' velocities, ghosts' among them, in list order
-    braked, _ = _stepped_alike(["contact.friction_neighbours=3", "contact.damping=0.0"],
+    braked, _ = _stepped_alike(['sph.scheme="paper"', "contact.friction_neighbours=3",
+                                "contact.damping=0.0"],
                                lambda ser: _force(ser, "contact").count)
     assert braked > 0
 
@@ -122,7 +123,8 @@ def _force(sim, name):
 def test_the_contact_damping_is_decomposition_independent():
     # D30 reads the neighbours' velocities, ghosts' among them, in list order, and adds to
     # the damping array that D29 writes
-    damped, _ = _stepped_alike(["contact.damping=0.5", "sph.nonaffine_visc=0.05",
+    damped, _ = _stepped_alike(['sph.scheme="paper"', "contact.damping=0.5",
+                                "sph.nonaffine_visc=0.05",
                                 "contact.damping_neighbours=2"],
                                lambda ser: _force(ser, "contact").count)
     assert damped > 0
@@ -298,3 +300,13 @@ def test_the_full_stress_scheme_is_decomposition_independent():
         ["sph.scheme=full_stress"],
         lambda ser: float(np.abs(ser.parts.dsd[:ser.parts.n_owned]).max()))
     assert dissipated > 0.0
+
+
+@pytest.mark.mpi(min_size=2)
+def test_the_paper_scheme_is_decomposition_independent():
+    # the paper's scheme on the default collapse (the other tests here run the default
+    # scheme): its lattice-calibrated mass and its contact laws, stepped alike
+    laws, _ = _stepped_alike(
+        ["sph.scheme=paper"],
+        lambda ser: float(sum(f.name == "contact" for f in ser.physics.body_forces)))
+    assert laws == 1.0

@@ -17,7 +17,7 @@ from test_io import assert_same_run, snapshots
 
 # a floor no longer than the column: grains run off its end at x = L0 and fall
 OPEN = ["--quiet", "--set", "sph.d=2.5e-3", "--set", "sph.cs=20.0", "--set",
-        "scene.floor_length=0.1", "--set", "scene.outflow=true", "--set", "time.tb_end=1.3",
+        "scene.floor_length=0.1", "--set", "scene.outflow=true", "--set", "time.tb_end=1.5",
         "--set", "output.snapshot_every_tb=0.25"]
 needs_mpi = pytest.mark.skipif(MPIRUN is None, reason="no mpirun")
 

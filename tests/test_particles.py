@@ -8,12 +8,18 @@ from psph.particles import Particles
 from psph.physics import Physics
 
 
+PAPER = 'sph.scheme="paper"'
+
+
 @pytest.mark.parametrize("overrides, extra, absent", [
-    ([], {"s", "rhop", "drho"}, {"ed"}),
-    (["material.model=\"drucker_prager\""], {"s", "rhop", "drho"}, {"ed"}),
-    (["material.model=\"drucker_prager\"", "material.psi_deg=10"], {"s", "rhop", "drho", "ed"},
-     set()),
-    (["sph.density=\"summation\""], {"s"}, {"ed", "rhop", "drho"}),
+    ([], {"s", "rhop", "drho", "drhod", "dsd"}, {"ed"}),
+    ([PAPER], {"s", "rhop", "drho"}, {"ed", "drhod", "dsd"}),
+    ([PAPER, "material.model=\"drucker_prager\""], {"s", "rhop", "drho"}, {"ed"}),
+    ([PAPER, "material.model=\"drucker_prager\"", "material.psi_deg=10"],
+     {"s", "rhop", "drho", "ed"}, set()),
+    (["material.model=\"drucker_prager\"", "material.psi_deg=10"],
+     {"s", "rhop", "drho", "ed", "drhod", "dsd"}, set()),
+    ([PAPER, "sph.density=\"summation\""], {"s"}, {"ed", "rhop", "drho"}),
 ])
 def test_a_run_holds_the_fields_its_components_need(overrides, extra, absent):
     cfg = load(None, ["sph.d=2.5e-3", *overrides])

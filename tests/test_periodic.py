@@ -44,8 +44,9 @@ def test_the_periodic_lattice_and_floor_tile_the_period():
     assert cfg.floor_length == cfg.period
 
 
-def test_a_level_periodic_layer_at_rest_stays_uniform():
-    cfg = load(None, LAYER)
+@pytest.mark.parametrize("scheme", ["paper", "full_stress"])
+def test_a_level_periodic_layer_at_rest_stays_uniform(scheme):
+    cfg = load(None, LAYER + [f"sph.scheme={scheme}"])
     dist = serial_dist()
     sim = Simulation(cfg, dist, *initial_share(cfg, dist))
     x0 = sim.parts.owned("x").copy()
@@ -56,9 +57,15 @@ def test_a_level_periodic_layer_at_rest_stays_uniform():
     order = np.argsort(sim.parts.owned("id"))
     assert np.array_equal(sim.parts.owned("id")[order], np.sort(ids0))
     dx = sim.parts.owned("x")[order] - x0[np.argsort(ids0)]
-    # no end effects: nothing moves sideways; the layer only settles (elastically) in y
+    # no end effects: nothing moves sideways; the layer only settles in y, each row as one
     assert np.abs(dx[:, 0]).max() < 1e-10 * cfg.sph.d
-    assert np.abs(dx[:, 1]).max() < 1e-2 * cfg.sph.d
+    y0 = x0[np.argsort(ids0)][:, 1]
+    for row in np.unique(np.round(y0 / cfg.sph.d, 6)):
+        dy = dx[np.round(y0 / cfg.sph.d, 6) == row, 1]
+        assert dy.max() - dy.min() < 1e-10 * cfg.sph.d
+    # the paper's layer settles elastically; the full-stress scheme's also sinks into its
+    # floor by 0.019 d (its walls resist penetration through the grains' continuity, D34)
+    assert np.abs(dx[:, 1]).max() < (1e-2 if scheme == "paper" else 3e-2) * cfg.sph.d
 
 
 def test_a_slope_feeds_a_periodic_flow_without_tripping_the_energy_guard():

@@ -152,7 +152,8 @@ def test_keys_are_checked_and_the_old_names_read_with_a_warning():
 def drop(damping, start, v0=(0.0, -1.0), steps=3000):
     """(largest upward speed, final height / d) of one grain dropped from ``start`` (in d)
     onto the floor's boundary particles, alone."""
-    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", f"contact.damping={damping}"])
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", 'sph.scheme="paper"',
+                      f"contact.damping={damping}"])
     d = cfg.sph.d
     sim = lone_grain(cfg, (0.05, start * d), v0)
     up = -np.inf
@@ -174,8 +175,8 @@ def slide_one_grain(mu, u0=1.0):
     """Distance (m) that one grain, set on the floor's boundary particles with a horizontal
     speed u0, slides before it stops (or in 0.8 s), alone; the contact damping (D30) keeps it
     in contact with the floor."""
-    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", "scene.floor_length=0.5",
-                      f"contact.friction={mu}", "contact.damping=0.5"])
+    cfg = load(None, ["sph.d=2.5e-3", "sph.cs=20.0", 'sph.scheme="paper"',
+                      "scene.floor_length=0.5", f"contact.friction={mu}", "contact.damping=0.5"])
     sim = lone_grain(cfg, (0.05, 0.6 * cfg.sph.d), (u0, 0.0))
     while sim.t < 0.8:
         sim.step()

@@ -4,7 +4,11 @@ same ratio to it, its density and volume follow from it; with no grain near it c
 nothing; it never pulls."""
 import numpy as np
 
-from psph.physics.wall_stress import extrapolated_stress
+import pytest
+
+from psph.config import load
+from psph.physics import yield_surface
+from psph.physics.wall_stress import cohesive_shift, extrapolated_stress
 
 RHO0, B, G = 1700.0, 1700.0 * 60.0 ** 2, 9.81
 
@@ -43,7 +47,7 @@ def test_a_wall_under_a_hydrostatic_layer_carries_its_continuation_and_nothing_a
     ratio = np.array([-0.2, 0.2, 0.3])
     s = np.where(kind[:, None] == 0, ratio * p[:, None], 7.0)
     p_g, rho_g, s_g = p[:n_g].copy(), rho[:n_g].copy(), s[:n_g].copy()
-    extrapolated_stress(len(x), kind, x, p, s, rho, vol, m, offsets, nbr, w, (0.0, -G, RHO0, B))
+    extrapolated_stress(len(x), kind, x, p, s, rho, vol, m, offsets, nbr, w, (0.0, -G, RHO0, B, 0.0))
     wall = slice(n_g, len(x) - 1)
     np.testing.assert_allclose(p[wall], RHO0 * G * (top - x[wall, 1]), rtol=1e-12)
     # the wall's deviator keeps the grains' ratio at its own (higher) pressure
@@ -62,7 +66,7 @@ def test_a_wall_under_a_hydrostatic_layer_carries_its_continuation_and_nothing_a
     rho2 = np.full(len(x), RHO0)
     s2 = np.where(kind[:, None] == 0, np.full(3, 3.0), 0.0)
     extrapolated_stress(len(x), kind, x, p2, s2, rho2, vol, m, offsets, nbr, w,
-                        (0.0, +1e4, RHO0, B))
+                        (0.0, +1e4, RHO0, B, 0.0))
     assert np.all(p2[wall] == 0.0) and np.all(s2[wall] == 0.0)
 
 
@@ -77,5 +81,38 @@ def test_grains_without_pressure_give_the_wall_no_deviator():
     m = np.full(3, RHO0 * 1e-6)
     vol = m / rho
     offsets, nbr, w = rows_of(kind, x, 2.6e-3)
-    extrapolated_stress(3, kind, x, p, s, rho, vol, m, offsets, nbr, w, (0.0, 0.0, RHO0, B))
+    extrapolated_stress(3, kind, x, p, s, rho, vol, m, offsets, nbr, w, (0.0, 0.0, RHO0, B, 0.0))
     assert p[2] == 0.0 and np.all(s[2] == 0.0)
+
+
+def test_a_cohesive_material_gives_the_wall_its_friction_with_the_cohesive_shift():
+    # grains held by cohesion near a free face: P small, a deviator the cohesion carries; the
+    # wall takes s_w = ((P_w + P_c) / (P_bar + P_c)) s_bar, bounded as P_bar -> 0 (a ratio
+    # s/P alone grows without bound there: the cut of scripts/hard_cases.py blew up with it)
+    cfg = load(None, ['material.model="drucker_prager"', "material.phi_deg=28",
+                      "material.cohesion=500"])
+    alpha, kc = yield_surface.dp_constants(28.0, 500.0)
+    pc = cohesive_shift(cfg)
+    assert pc == pytest.approx(kc / (yield_surface.n_invariant(cfg) * alpha), rel=1e-15)
+    assert pc > 0.0 and cohesive_shift(load(None, [])) == 0.0
+    x = np.array([[0.0, 0.5e-3], [1e-3, 0.5e-3], [0.5e-3, -0.5e-3]])
+    kind = np.array([0, 0, 1], np.int8)
+    x = np.array([[0.0, 0.5e-3], [1e-3, 0.5e-3], [0.5e-3, -0.5e-3]])
+    kind = np.array([0, 0, 1], np.int8)
+    offsets, nbr, w = rows_of(kind, x, 2.6e-3)
+
+    def wall_shear(pg, shift):
+        p = np.array([pg, pg, 0.0])
+        s = np.array([[0.0, 0.0, 100.0], [0.0, 0.0, 100.0], [0.0, 0.0, 0.0]])
+        rho = np.full(3, RHO0)
+        m = np.full(3, RHO0 * 1e-6)
+        extrapolated_stress(3, kind, x, p, s, rho, m / rho, m, offsets, nbr, w,
+                            (0.0, -G, RHO0, B, shift))
+        return p[2], s[2, 2]
+
+    for pg in (0.0, 1e-9, 50.0):
+        pw, sw = wall_shear(pg, pc)
+        assert pw == pytest.approx(pg + RHO0 * G * 1e-3, rel=1e-12)
+        assert sw == pytest.approx(100.0 * (pw + pc) / (pg + pc), rel=1e-12) and sw < 110.0
+    # the ratio to P alone grows without bound as the grains' pressure vanishes
+    assert wall_shear(1e-9, 0.0)[1] > 1e12

@@ -44,10 +44,14 @@ def test_an_unknown_stage_is_refused():
 
 @pytest.mark.parametrize("sets", [
     [],
-    ['material.model="hypoplastic"', "contact.friction=0.0", "contact.damping=0.0"],
-    ['sph.density="summation"', 'sph.gradient_correction="all"'],
+    ['sph.scheme="paper"'],
+    ['sph.scheme="paper"', 'material.model="hypoplastic"', "contact.friction=0.0",
+     "contact.damping=0.0"],
+    ['sph.scheme="paper"', 'sph.density="summation"', 'sph.gradient_correction="all"'],
     ['scene.wall_velocity="no_slip"', "sph.nonaffine_visc=0.05", "scene.channel_width=0.1",
      'material.model="drucker_prager"', "material.psi_deg=10.0"],
+    ['sph.scheme="paper"', 'scene.wall_velocity="no_slip"', "sph.nonaffine_visc=0.05",
+     "scene.channel_width=0.1", 'material.model="drucker_prager"', "material.psi_deg=10.0"],
 ])
 def test_every_assembled_scheme_passes_its_check_in_the_physics_order(sets):
     scheme = step_scheme(load(None, sets))

@@ -105,14 +105,16 @@ def default_scene_draws(tmp_path, extra=()):
 
 @pytest.mark.full
 def test_the_recommended_model_collapses_and_comes_to_rest_as_experiments_do(tmp_path):
-    # The default scene (a = 0.5) with the schema's model, mu(I), at d = L0/40, to t_b = 6.
+    # The default scene (a = 0.5) with the schema's model, mu(I), in the paper's scheme (the
+    # full-stress scheme's is the test below), at d = L0/40, to t_b = 6.
     # a < 1: the top of the column is left intact, H/H0 = 1 (Lube et al. 2005); the runout
     # (L - L0)/L0 lies in the plane-strain band 0.65-1.25 and in Lube et al.'s narrow-channel
     # 1.2-1.8 a = 0.6-0.9; the flow stops (Lajeunesse et al. 2005: by about t_b = 3-4;
     # here E_k below 1e-2 of its peak by t_b = 6), and hardly a grain is left outside the
     # deposit.  The late E_k is a few grains' avalanche and scatters tenfold (8e-4 to 1.1e-2)
     # under a nudge of Cs, the runout by +-0.07: the median of three runs is tested.
-    med = {k: float(np.median(v)) for k, v in default_scene_draws(tmp_path).items()}
+    med = {k: float(np.median(v))
+           for k, v in default_scene_draws(tmp_path, ["sph.scheme=paper"]).items()}
     assert 0.65 <= med["runout"] <= 1.25 and 0.6 <= med["runout"] <= 0.9, med
     assert med["height"] > 0.95, med
     assert med["ek"] < 1e-2, med

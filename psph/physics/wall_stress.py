@@ -13,6 +13,7 @@ import numba as nb
 from ..keys import Key
 from ..operators import boundary_shepard, zero_boundary
 from ..pipeline import Pass
+from . import yield_surface
 from .component import Component
 
 KEYS = {
@@ -28,15 +29,17 @@ KEYS = {
 
 @nb.njit(cache=True)
 def extrapolated_stress(n, kind, x, p, s, rho, vol, m, offsets, nbr, w, prm):
-    """sigma_w = (P_w / P_bar) sigma_bar on every boundary particle w held (D34):
+    """sigma_w on every boundary particle w held (D34):
     P_w = max(0, sum_f W_wf (P_f + rho_f g . (x_w - x_f)) / sum_f W_wf) over its granular
     neighbours f (Adami et al. 2012, (27), a wall at rest), P_bar and s_bar the Shepard means
-    of their P and s, and s_w = (P_w / P_bar) s_bar (0 where P_bar <= 0): the wall carries the
-    grains' stress ratio s/P at its own, extrapolated pressure.  Then rho_w = rho0 (1 + P_w/B)
-    and S_w = m_w / rho_w; P_w = 0, s_w = 0, rho_w = rho0 with no grain inside h.
-    ``prm`` = (g_x, g_y, rho0, B).  Only boundary rows are written and only granular rows
-    read, so every rank gives a wall particle the same values."""
-    gx, gy, rho0, b = prm
+    of their P and s, and s_w = ((P_w + P_c) / (P_bar + P_c)) s_bar (0 where
+    P_bar + P_c <= 0): the wall carries the grains' mobilised friction s/(P + P_c) at its own,
+    extrapolated pressure, P_c = k_c / (n alpha_phi) the yield surface's cohesive shift (0 for
+    a cohesionless material).  Then rho_w = rho0 (1 + P_w/B) and S_w = m_w / rho_w; P_w = 0,
+    s_w = 0, rho_w = rho0 with no grain inside h.  ``prm`` = (g_x, g_y, rho0, B, P_c).  Only
+    boundary rows are written and only granular rows read, so every rank gives a wall
+    particle the same values."""
+    gx, gy, rho0, b, pc = prm
     for i in range(n):
         if kind[i] == 0:
             continue
@@ -58,14 +61,26 @@ def extrapolated_stress(n, kind, x, p, s, rho, vol, m, offsets, nbr, w, prm):
                 acc += wk * (p[j] + rho[j] * (gx * (x[i, 0] - x[j, 0])
                                               + gy * (x[i, 1] - x[j, 1])))
         pw = max(acc / wsum, 0.0) if wsum > 0.0 else 0.0
-        # (P_w / P_bar) s_bar = P_w sum W s / sum W P
-        f = pw / pbar if pbar > 0.0 else 0.0
+        # ((P_w + P_c) / (P_bar + P_c)) s_bar = (P_w + P_c) sum W s / (sum W P + P_c sum W)
+        den = pbar + pc * wsum
+        f = (pw + pc) / den if den > 0.0 else 0.0
         s[i, 0] = f * s0
         s[i, 1] = f * s1
         s[i, 2] = f * s2
         p[i] = pw
         rho[i] = rho0 * (1.0 + pw / b)
         vol[i] = m[i] / rho[i]
+
+
+def cohesive_shift(cfg) -> float:
+    """P_c = k_c / (n alpha_phi), Pa: the pressure by which cohesion shifts the Drucker-Prager
+    yield surface sqrt(J2) = n alpha_phi (P + P_c) of ``material.phi_deg`` and
+    ``material.cohesion`` (0 without cohesion, or for mu(I), which has none)."""
+    mat = cfg.material
+    if mat.model == "mu_i" or mat.cohesion <= 0.0:
+        return 0.0
+    alpha, kc = yield_surface.dp_constants(mat.phi_deg, mat.cohesion)
+    return kc / (yield_surface.n_invariant(cfg) * alpha)
 
 
 def mirror_pass(n, kind, s, offsets, nbr, w):
@@ -127,7 +142,7 @@ class Extrapolated(Component):
     needs_boundary_w = True
 
     def params(self, cfg) -> tuple:
-        return (*cfg.gravity, cfg.rho0, cfg.rho0 * cfg.sph.cs ** 2)
+        return (*cfg.gravity, cfg.rho0, cfg.rho0 * cfg.sph.cs ** 2, cohesive_shift(cfg))
 
     def apply(self, st) -> None:
         """Set the boundary particles' deviator, pressure, density and volume."""
