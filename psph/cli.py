@@ -224,8 +224,8 @@ def announce(args, cfg, snap, dist, path: str, append: bool) -> None:
     elif not args.scene:
         from .physics import model_class
         print(f"psph: no scene given: running the built-in default (the paper's column at "
-              f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, stress model "
-              f"{model_class(cfg).name}, about a minute and a half on one core); "
+              f"d = {cfg.sph.d:g} m, Cs = {cfg.sph.cs:g} m/s, the {cfg.sph.scheme} scheme, "
+              f"stress model {model_class(cfg).name}, about two minutes on one core); "
               f"run/paper_column.toml has the paper's full settings", flush=True)
 
 
