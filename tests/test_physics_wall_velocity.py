@@ -30,9 +30,11 @@ def test_a_boundary_particle_moves_against_its_granular_neighbours():
 
 
 def layer(wall_velocity, cs):
-    """Mean x-speeds of the bottom and top 2 mm of a periodic mu(I) layer on 25 deg, over
+    """Mean x-speeds of the bottom and top 2 mm of a periodic mu(I) layer on 25 deg (the
+    paper's scheme at h = 1.3 d), over
     t_b = 3 to 4 (every 50 steps), and the walls' largest speed at the end."""
-    cfg = load(None, ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.03",
+    cfg = load(None, ['sph.scheme="paper"', "scene.periodic_x=true", 'scene.walls=["floor"]',
+                      "scene.length=0.03",
                       "scene.height=0.02", "sph.d=1e-3", f"sph.cs={cs!r}",
                       'material.model="mu_i"', "scene.slope_deg=25.0", "sph.h_over_d=1.3",
                       f'scene.wall_velocity="{wall_velocity}"'])

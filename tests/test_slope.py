@@ -58,7 +58,8 @@ def test_potential_energy_on_a_slope_is_the_height_against_gravity():
 
 @pytest.mark.full
 def test_a_block_slides_down_a_steep_slope_slower_than_the_model_allows():
-    # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg, 20 d deep.  A
+    # Drucker-Prager, phi = 28 deg, psi = 0, on a slope of phi + 5 = 33 deg, 20 d deep, in
+    # the paper's scheme (the full-stress scheme's block, 1.07 at 20 d: §9).  A
     # rigid-plastic block would accelerate at g (sin theta - cos theta mu_b) with mu_b =
     # 3 alpha_phi = 0.453, the model's ratio of shear to normal stress in simple shear
     # (test_physics_drucker_prager.py), 1.61 m/s^2, against 0.97 with tan(phi) (a Coulomb
@@ -72,7 +73,8 @@ def test_a_block_slides_down_a_steep_slope_slower_than_the_model_allows():
     # grains (D27): the check is of the stress model.
     from mpi4py import MPI
     theta, phi = 33.0, block_slide.PHI
-    runs = [block_slide.one_block(theta, 5e-4, k, comm=MPI.COMM_SELF) for k in (-1, 1)]
+    runs = [block_slide.one_block(theta, 5e-4, k, ['sph.scheme="paper"'], comm=MPI.COMM_SELF)
+            for k in (-1, 1)]
     ratio = float(np.mean([r["ratio"] for r in runs]))
     mu_b = block_slide.simple_shear_friction(block_slide.block_config(theta, 5e-4, 20.0))
     assert mu_b == pytest.approx(0.4531, abs=1e-4)
