@@ -2,8 +2,8 @@
 
 Usage: mpirun -n 2 .venv/bin/python scripts/halo_probe.py [--set KEY=VALUE ...]
 
-Runs the default scene in the paper's scheme (with the overrides) and, on every rank, puts a barrier in front of
-the step's two synchronisations, the reduction of the CFL speed (``Distributor.max3``) and
+Runs the default scene in the paper's scheme (with the overrides) and, on every rank, puts a
+barrier in front of the step's two synchronisations, the reduction of the CFL speed (``Distributor.max3``) and
 the posting of the ghost refresh (``Distributor.start_refresh``). The time in each barrier is
 the wait for the slower rank; the time after it is the operation itself with both ranks
 present. The refresh's completion (``Distributor.finish_refresh``, in the next step's pair

@@ -30,7 +30,8 @@ from psph.config import load
 from psph.decomposition import Distributor
 from psph.driver import run
 args = json.loads(sys.argv[1])
-cfg = load(args["scene"], (['sph.scheme="paper"'] if not args["scene"] else []) + args["overrides"],
+paper = [] if args["scene"] else ['sph.scheme="paper"']
+cfg = load(args["scene"], paper + args["overrides"],
            data=None if args["scene"] else DEFAULT_SCENE)
 dist = Distributor()
 s = run(cfg, dist, None, quiet=True)

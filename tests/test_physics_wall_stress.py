@@ -47,7 +47,8 @@ def test_a_wall_under_a_hydrostatic_layer_carries_its_continuation_and_nothing_a
     ratio = np.array([-0.2, 0.2, 0.3])
     s = np.where(kind[:, None] == 0, ratio * p[:, None], 7.0)
     p_g, rho_g, s_g = p[:n_g].copy(), rho[:n_g].copy(), s[:n_g].copy()
-    extrapolated_stress(len(x), kind, x, p, s, rho, vol, m, offsets, nbr, w, (0.0, -G, RHO0, B, 0.0))
+    extrapolated_stress(len(x), kind, x, p, s, rho, vol, m, offsets, nbr, w,
+                        (0.0, -G, RHO0, B, 0.0))
     wall = slice(n_g, len(x) - 1)
     np.testing.assert_allclose(p[wall], RHO0 * G * (top - x[wall, 1]), rtol=1e-12)
     # the wall's deviator keeps the grains' ratio at its own (higher) pressure

@@ -133,8 +133,8 @@ class PressureOnly(Component):
 
 class Extrapolated(Component):
     """``scene.wall_stress = "extrapolated"`` (D34): the grains' pressure extrapolated
-    hydrostatically, and their deviator at the same ratio to it, on every boundary
-    particle."""
+    hydrostatically, and their deviator at the same ratio to it (shifted by cohesion's P_c),
+    on every boundary particle."""
 
     name = "extrapolated wall stress"
     KEYS = KEYS
@@ -153,5 +153,6 @@ class Extrapolated(Component):
     def passes(self, *args) -> list[Pass]:
         return [Pass("wall stress", "pair", ("kind", "x", "s", "p", "rho", "m", "w"),
                      ("s_wall", "p", "rho", "vol"), self.apply,
-                     "the boundary rows' P (Adami et al. 2012), s = (P/P_bar) s_bar, rho and "
-                     "S from the grains' (D34)", "stress")]
+                     "the boundary rows' P (Adami et al. 2012), "
+                     "s = ((P + P_c)/(P_bar + P_c)) s_bar, rho and S from the grains' (D34)",
+                     "stress")]
