@@ -4,7 +4,8 @@ A periodic layer (scene.periodic_x) of the mu(I) model on a slope theta with
 mu_s < tan(theta) < mu_2 flows, in the continuum, at the inertial number
 I = I_0 (tan theta - mu_s) / (mu_2 - tan theta) at every depth, with
 u(y) = (2/3) (I / d_g) sqrt(rho0 g cos(theta) / rho_s) (H^{3/2} - (H - y)^{3/2}) and a depth
-average of 3/5 of the surface speed.  This runs the layer and prints, at every snapshot, its
+average of 3/5 of the surface speed, H the layer's depth: its rows' (ny = round(H0/row) rows of
+the periodic lattice, within half a row of scene.height; 19.92 mm for 2 cm at d = 1 mm).  This runs the layer and prints, at every snapshot, its
 mean speed and the RMS of its row-averaged profile against Bagnold's (relative to the
 analytic surface speed).  Usage:
 
@@ -47,8 +48,9 @@ def layer_flow(theta, tb, overrides=()):
     result = psph.run({}, set=base + list(overrides))
     if result.rank:
         return None
-    depth = sc.height
     dy = cfg.sph.d * math.sqrt(3.0) / 2.0 if sc.lattice == "hex" else cfg.sph.d
+    # the layer's depth is its ny rows (within half a row of H0): Bagnold's for that depth
+    depth = max(1, round(sc.height / dy)) * dy
     args = (depth, theta, mat.mu_s, mat.mu_2, mat.i0, mat.grain_d, cfg.rho0, mat.rho_s,
             sc.g)
     u_top = float(bagnold(np.array([depth]), *args)[0])
