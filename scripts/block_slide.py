@@ -16,12 +16,20 @@ out the first N of them, to add draws to a set already run).  For each run:
 - the friction the floor carries, mu_eff = F_x / |F_y| of the grains' force on it
   (``/diagnostics/force/floor``) over the first, middle and last third of the run: the
   centre of mass accelerates at g (sin theta - cos theta mu_eff) exactly, since the block's
-  ends are free.
+  ends are free;
+- the bottom rows' stress at the end, over the middle half of the length
+  (:func:`base_rows`): tau/sigma_n, sqrt(J2)/P and s_xx/P, which in steady simple shear at
+  yield are mu_b, mu_b and 0.
+
+``--periodic`` runs the infinite block instead: the same layer periodic along the slope
+(its period the block's length), whose base shears in simple shear with no spreading, so
+that g (sin theta - cos theta mu_b) is the continuum's acceleration exactly once the base is
+at yield; its acceleration is the slope of a line fitted to its mean velocity.
 
 Usage::
 
     .venv/bin/python scripts/block_slide.py [--theta 33] [--d 1e-3 5e-4] [--draws 4]
-        [--skip 0] [--jobs 2] [--set KEY=VALUE ...]
+        [--skip 0] [--jobs 2] [--periodic] [--set KEY=VALUE ...]
 """
 from __future__ import annotations
 
@@ -58,41 +66,66 @@ def simple_shear_friction(cfg) -> float:
     return yield_surface.n_invariant(cfg) * alpha
 
 
-def block_keys(theta: float, d: float, cs: float, overrides=()) -> list[str]:
-    """The block's keys over the schema's defaults (docs/validation.md §7)."""
+def block_keys(theta: float, d: float, cs: float, overrides=(), periodic=False) -> list[str]:
+    """The block's keys over the schema's defaults (docs/validation.md §7); ``periodic``:
+    the infinite block, a layer periodic along the slope (its period the block's length)."""
+    floor = ["scene.periodic_x=true"] if periodic else ["scene.floor_length=1.0"]
     return [f"scene.length={LENGTH!r}", f"scene.height={HEIGHT!r}", f"sph.d={d!r}",
-            f"sph.cs={cs!r}", 'scene.walls=["floor"]', "scene.floor_length=1.0",
+            f"sph.cs={cs!r}", 'scene.walls=["floor"]', *floor,
             'material.model="drucker_prager"', f"material.phi_deg={PHI}",
             'sph.gradient_correction="strain"', f"scene.slope_deg={theta}",
             "time.tb_end=5", "output.snapshot_every_tb=0.5",
             "contact.friction=0.0", "contact.damping=0.0", *overrides]
 
 
-def block_config(theta: float, d: float, cs: float, overrides=()):
+def block_config(theta: float, d: float, cs: float, overrides=(), periodic=False):
     """The block's configuration (docs/validation.md §7)."""
-    return load(None, block_keys(theta, d, cs, overrides))
+    return load(None, block_keys(theta, d, cs, overrides, periodic))
 
 
-def one_block(theta: float, d: float, k: int, overrides=(), comm=None) -> dict:
+def one_block(theta: float, d: float, k: int, overrides=(), comm=None,
+              periodic=False) -> dict:
     """Run one draw (Cs = 20 (1 + k 1e-5) m/s) in this process (:func:`psph.run`, on the
     ranks of ``comm``, default COMM_WORLD) and measure it: ``acc`` (m/s^2), ``ratio`` to the
     model's value g (sin theta - cos theta mu_b) (:func:`simple_shear_friction`) and ``mu``,
-    the floor's friction over the run's three thirds."""
-    cfg = block_config(theta, d, 20.0 * (1.0 + k * 1e-5), overrides)
-    result = psph.run({}, set=block_keys(theta, d, 20.0 * (1.0 + k * 1e-5), overrides),
-                      comm=comm)
+    the floor's friction over the run's three thirds.  ``periodic``: the infinite block,
+    whose acceleration is the slope of its mean velocity (its positions wrap)."""
+    cs = 20.0 * (1.0 + k * 1e-5)
+    cfg = block_config(theta, d, cs, overrides, periodic)
+    result = psph.run({}, set=block_keys(theta, d, cs, overrides, periodic), comm=comm)
     snaps = result.snapshots
-    t, xc = [], []
+    t, xc, uc = [], [], []
     for n in range(len(snaps)):
         g = snaps[n]
         t.append(g["time"])
         xc.append(g["x"][g["kind"] == 0][:, 0].mean())
+        uc.append(g["v"][g["kind"] == 0][:, 0].mean())
     tt, force = result.diagnostics["time"], result.forces["floor"]
     model = sliding_acceleration(theta, simple_shear_friction(cfg), cfg.scene.g)
-    acc = 2.0 * np.polyfit(t, xc, 2)[0]
+    acc = np.polyfit(t, uc, 1)[0] if periodic else 2.0 * np.polyfit(t, xc, 2)[0]
     thirds = np.array_split(np.arange(len(tt)), 3)
     mu = [float(force[s, 0].sum() / abs(force[s, 1].sum())) for s in thirds]
-    return {"k": k, "acc": float(acc), "ratio": float(acc / model), "mu": mu}
+    return {"k": k, "acc": float(acc), "ratio": float(acc / model), "mu": mu,
+            "rows": base_rows(snaps[len(snaps) - 1], d)}
+
+
+def base_rows(g, d, n_rows=6):
+    """The stress of the bottom ``n_rows`` rows of snapshot ``g`` over the middle half of the
+    block's length: per row, the means of tau/sigma_n = s_xy / (P - s_yy), sqrt(J2)/P and
+    s_xx/P (sigma = -P I + s; s_xx = s_yy = 0 in steady simple shear)."""
+    gr = g["kind"] == 0
+    x, p, s = g["x"][gr], g["p"][gr], g["s"][gr]
+    lo, hi = np.percentile(x[:, 0], [25, 75])
+    rows = np.round((x[:, 1] - x[:, 1].min()) / (d * math.sqrt(3.0) / 2.0)).astype(int)
+    out = []
+    for r in range(n_rows):
+        m = (rows == r) & (x[:, 0] > lo) & (x[:, 0] < hi)
+        if not m.any():
+            break
+        pm = p[m].mean()
+        out.append((float(s[m, 2].mean() / (pm - s[m, 1].mean())),
+                    float(np.hypot(s[m, 0], s[m, 2]).mean() / pm), float(s[m, 0].mean() / pm)))
+    return out
 
 
 def main() -> None:
@@ -104,6 +137,9 @@ def main() -> None:
                     help="leave out the first SKIP draws of the sequence (to add draws to a "
                          "set already run)")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--periodic", action="store_true",
+                    help="the infinite block: a layer periodic along the slope, whose base is "
+                         "in simple shear (no spreading)")
     ap.add_argument("--set", dest="overrides", action="append", default=[])
     args = ap.parse_args()
     n = args.skip + args.draws
@@ -119,7 +155,8 @@ def main() -> None:
                              mp_context=multiprocessing.get_context("spawn")) as pool:
         for d in args.d:
             res = list(pool.map(one_block, [args.theta] * len(ks), [d] * len(ks), ks,
-                                [tuple(args.overrides)] * len(ks)))
+                                [tuple(args.overrides)] * len(ks), [None] * len(ks),
+                                [args.periodic] * len(ks)))
             r = [x["ratio"] for x in res]
             sem = statistics.stdev(r) / math.sqrt(len(r)) if len(r) > 1 else 0.0
             mu = np.array([x["mu"] for x in res]).mean(axis=0)
@@ -129,6 +166,9 @@ def main() -> None:
                   f"(runs {', '.join(f'{x:.3f}' for x in r)}); floor's mu_eff over the "
                   f"thirds of the run {mu[0]:.3f}, {mu[1]:.3f}, {mu[2]:.3f} (the middle "
                   f"one's runs {mids})", flush=True)
+            for x in res:
+                print("  bottom rows at the end (tau/sigma_n, sqrt(J2)/P, s_xx/P): " + "; ".join(
+                    f"{a:.3f} {b:.3f} {c:+.3f}" for a, b, c in x["rows"]), flush=True)
 
 
 if __name__ == "__main__":
