@@ -43,6 +43,7 @@ import numpy as np
 
 import psph
 from psph.config import load
+from psph.derived import sqrt_j2
 from psph.physics import yield_surface
 
 PHI = 28.0
@@ -111,8 +112,9 @@ def one_block(theta: float, d: float, k: int, overrides=(), comm=None,
 
 def base_rows(g, d, n_rows=6):
     """The stress of the bottom ``n_rows`` rows of snapshot ``g`` over the middle half of the
-    block's length: per row, the means of tau/sigma_n = s_xy / (P - s_yy), sqrt(J2)/P and
-    s_xx/P (sigma = -P I + s; s_xx = s_yy = 0 in steady simple shear)."""
+    block's length: per row, the means of tau/sigma_n = s_xy / (P - s_yy), sqrt(J2)/P
+    (:func:`psph.derived.sqrt_j2`, what the yield surface reads) and s_xx/P (sigma = -P I + s;
+    s_xx = s_yy = 0 in steady simple shear)."""
     gr = g["kind"] == 0
     x, p, s = g["x"][gr], g["p"][gr], g["s"][gr]
     lo, hi = np.percentile(x[:, 0], [25, 75])
@@ -124,7 +126,7 @@ def base_rows(g, d, n_rows=6):
             break
         pm = p[m].mean()
         out.append((float(s[m, 2].mean() / (pm - s[m, 1].mean())),
-                    float(np.hypot(s[m, 0], s[m, 2]).mean() / pm), float(s[m, 0].mean() / pm)))
+                    float(sqrt_j2(s[m]).mean() / pm), float(s[m, 0].mean() / pm)))
     return out
 
 
