@@ -4,9 +4,9 @@ A periodic layer (scene.periodic_x) of the mu(I) model on a slope theta with
 mu_s < tan(theta) < mu_2 flows, in the continuum, at the inertial number
 I = I_0 (tan theta - mu_s) / (mu_2 - tan theta) at every depth, with
 u(y) = (2/3) (I / d_g) sqrt(rho0 g cos(theta) / rho_s) (H^{3/2} - (H - y)^{3/2}) and a depth
-average of 3/5 of the surface speed, H the layer's depth: its ny = round(H0/row) rows of the
-periodic lattice, within half a row of scene.height (19.92 mm for 2 cm at d = 1 mm).  This
-runs the layer and prints, at every snapshot, its mean speed and the RMS of its row-averaged
+average of 3/5 of the surface speed, H the layer's depth: its rows at the start (ny =
+round(H0/row) rows of the periodic lattice, within half a row of scene.height: 19.92 mm for
+2 cm at d = 1 mm).  This runs the layer and prints, at every snapshot, its mean speed and the RMS of its row-averaged
 profile against Bagnold's (relative to the analytic surface speed).  Usage:
 
     .venv/bin/python scripts/bagnold.py [--theta 25] [--tb 30] [--set KEY=VALUE ...]
@@ -49,8 +49,9 @@ def layer_flow(theta, tb, overrides=()):
     if result.rank:
         return None
     dy = cfg.sph.d * math.sqrt(3.0) / 2.0 if sc.lattice == "hex" else cfg.sph.d
-    # the layer's depth is its ny rows (within half a row of H0): Bagnold's for that depth
-    depth = max(1, round(sc.height / dy)) * dy
+    # the layer's depth is its rows at the start (within half a row of H0): Bagnold's for it
+    g0 = result.snapshots[0]
+    depth = len(np.unique(np.floor(g0["x"][g0["kind"] == 0][:, 1] / dy))) * dy
     args = (depth, theta, mat.mu_s, mat.mu_2, mat.i0, mat.grain_d, cfg.rho0, mat.rho_s,
             sc.g)
     u_top = float(bagnold(np.array([depth]), *args)[0])
