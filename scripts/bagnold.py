@@ -6,8 +6,9 @@ I = I_0 (tan theta - mu_s) / (mu_2 - tan theta) at every depth, with
 u(y) = (2/3) (I / d_g) sqrt(rho0 g cos(theta) / rho_s) (H^{3/2} - (H - y)^{3/2}) and a depth
 average of 3/5 of the surface speed, H the layer's depth: its rows at the start (ny =
 round(H0/row) rows of the periodic lattice, within half a row of scene.height: 19.92 mm for
-2 cm at d = 1 mm).  This runs the layer and prints, at every snapshot, its mean speed and the RMS of its row-averaged
-profile against Bagnold's (relative to the analytic surface speed).  Usage:
+2 cm at d = 1 mm).  This runs the layer and prints, at every snapshot, its mean speed and
+the RMS of its row-averaged profile against Bagnold's (relative to the analytic surface
+speed).  Usage:
 
     .venv/bin/python scripts/bagnold.py [--theta 25] [--tb 30] [--set KEY=VALUE ...]
 """
