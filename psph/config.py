@@ -109,6 +109,11 @@ CORE_SCHEMA: dict[str, dict[str, Key]] = {
                                    None, ("auto", "none", "strain", "all")),
         "alpha_visc": Key(0.01, float, "-", "Monaghan artificial viscosity a_mu", nonneg),
         "eps_visc": Key(0.001, float, "-", "artificial viscosity e_r", positive),
+        "wall_viscosity": Key(True, bool, "-",
+                              "Monaghan's viscosity also between a grain and a boundary "
+                              "particle (at the boundary particle's velocity: at rest, or "
+                              "mirrored with no-slip walls, D26); false: between grains only, "
+                              "so that a wall's friction is the stress it carries (D35)"),
         "nonaffine_visc": Key(0.0, float, "-",
                               "viscosity zeta of the non-affine relative velocity of granular "
                               "pairs (D29; nu = zeta Cs h; 0: off): damps the motion the "

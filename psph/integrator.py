@@ -122,7 +122,7 @@ def momentum_record(cfg: Config) -> ops.Momentum:
     sph = cfg.sph
     return ops.Momentum(cfg.h, sph.gradient_correction == "all", sph.alpha_visc, sph.cs,
                         sph.eps_visc, cfg.gravity[1], cfg.gravity[0],
-                        4.0 * sph.nonaffine_visc * sph.cs * cfg.h)
+                        4.0 * sph.nonaffine_visc * sph.cs * cfg.h, sph.wall_viscosity)
 
 
 def step_scheme(cfg: Config, physics: Physics | None = None):

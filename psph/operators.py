@@ -32,7 +32,8 @@ from .kernels import GradientKernel, dw, fw_f_q2, fw_wendland, w_f, w_f_q2, w_we
 class Momentum(NamedTuple):
     """Constants of :func:`acceleration`: support h, whether the corrected gradient is used,
     Monaghan's a_mu, Cs and e_r, gravity's components in the scene's frame (x along
-    the floor: non-zero on a slope), and 4 nu of the non-affine viscosity (D29; 0: off)."""
+    the floor: non-zero on a slope), 4 nu of the non-affine viscosity (D29; 0: off), and
+    whether Monaghan's viscosity acts between a grain and a boundary particle too (D35)."""
 
     h: float
     corr: bool
@@ -42,6 +43,7 @@ class Momentum(NamedTuple):
     grav: float
     grav_x: float = 0.0
     nonaffine: float = 0.0
+    wall_visc: bool = True
 
 
 class PairFlags(NamedTuple):
@@ -345,7 +347,8 @@ def acceleration(n_owned, a, nl, mp, acc, accd=None):
     with ``corr`` (both antisymmetric in i, j, so pair forces cancel).
 
     Pi_ij = -a_mu Cs mu_ij / rho_bar_ij, mu_ij = h u_ij.x_ij / (r^2 + e_r h^2), only on
-    approach (u_ij.x_ij < 0).  With ``mp.nonaffine`` (D29), the granular pairs' damping
+    approach (u_ij.x_ij < 0), and, without ``mp.wall_visc`` (D35), only between two
+    granular particles.  With ``mp.nonaffine`` (D29), the granular pairs' damping
     sum_j 4 nu m_j (W'/r)_ij du_ij / (rho_i + rho_j), du_ij = u_ij - (L_i + L_j) x_ij / 2
     from the velocity gradients ``grad`` (required then), goes to ``accd`` (n_owned, 2).
     Written for owned granular particles; others get zero.
@@ -398,7 +401,7 @@ def momentum(n, n_owned, a, nl, mp, sums, acc, accd, once=True):
                 f, xi - x[j, 0], yi - x[j, 1], vxi - v[j, 0], vyi - v[j, 1],
                 (sixx + (s[j, 0] - p[j]), siyy + (s[j, 1] - p[j]), sixy + s[j, 2]),
                 (mixx + minv[j, 0], miyy + minv[j, 1], mixy + minv[j, 2]), mp.corr,
-                rhoi + rho[j], eh2, acs_h)
+                rhoi + rho[j], eh2, acs_h if mp.wall_visc or kind[i] + kind[j] == 0 else 0.0)
             ax += vol[j] * fx
             ay += vol[j] * fy
             if q != 0.0:

@@ -152,6 +152,44 @@ def test_artificial_viscosity_only_on_approach():
     assert np.all(recede == 0.0)
 
 
+def _wall_pairs_acc(wall_visc, wall_speed=0.4):
+    """Momentum of a granular lattice at P = 0 over a row of boundary particles moving up
+    into it at ``wall_speed``, the grains' own velocity converging: (acc, kind, whether a
+    grain has a boundary neighbour inside h)."""
+    x = lattice_cloud(10, 8, D, "hex")
+    kind = (x[:, 1] < 0.5 * D).astype(np.int8)
+    n = len(x)
+    v = np.where(kind[:, None] == 1, [0.0, wall_speed], -0.05 * (x - x.mean(axis=0)))
+    h, cf, cg, m, nl = setup(x, v=v, kind=kind)
+    rho = np.full(n, RHO0)
+    acc = np.zeros((n, 2))
+    acceleration(n, x, v, m, rho, m / rho, np.zeros(n), np.zeros((n, 3)), kind,
+                 np.zeros((n, 3)), nl, nl.fw,
+                 ops.Momentum(h, False, 0.1, 20.0, 0.001, 0.0, wall_visc=wall_visc), acc)
+    walled = np.array([np.any((kind[nl.row(i)] == 1) & (nl.fw[nl.offsets[i]:nl.offsets[i + 1]]
+                                                         != 0.0)) for i in range(n)])
+    return acc, kind, walled
+
+
+def test_without_wall_viscosity_a_boundary_particle_exerts_no_viscous_force():
+    """D35: at P = 0 the momentum sum is Monaghan's viscosity alone.  With it between grains
+    and wall, a boundary row moving up into the grains pushes its neighbours up, the faster
+    the harder; with ``wall_visc`` off the wall's velocity changes no bit of any grain's
+    acceleration, and the grains that see no boundary particle get the same bits as with it
+    on (their pairs are all granular)."""
+    on, kind, walled = _wall_pairs_acc(True)
+    on_fast, _, _ = _wall_pairs_acc(True, wall_speed=1.0)
+    off, _, _ = _wall_pairs_acc(False)
+    off_fast, _, _ = _wall_pairs_acc(False, wall_speed=1.0)
+    g = kind == 0
+    assert walled[g].any() and (~walled[g]).any()
+    assert np.all(on[g & walled, 1] > off[g & walled, 1])
+    assert np.all(on_fast[g & walled, 1] > on[g & walled, 1])
+    assert np.array_equal(off[g], off_fast[g])
+    assert np.array_equal(on[g & ~walled], off[g & ~walled])
+    assert np.abs(off[g]).max() > 1e-3
+
+
 def test_density_summation_is_rho0_on_the_lattice():
     x = lattice_cloud(11, 11, D, "hex")
     n = len(x)

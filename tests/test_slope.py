@@ -86,6 +86,24 @@ def test_a_block_slides_down_a_steep_slope_slower_than_the_model_allows():
     assert mu_b < mu_mid < 1.1 * mu_b, runs
 
 
+@pytest.mark.full
+def test_the_infinite_block_without_wall_viscosity_slides_at_the_models_acceleration():
+    # The full-stress scheme's Drucker-Prager layer on 33 deg, 10 d deep and periodic along
+    # the slope (block_slide.py --periodic): its base shears in simple shear and cannot
+    # spread, so once it yields the continuum accelerates at g (sin theta - cos theta mu_b),
+    # mu_b = 3 alpha_phi = 0.453.  With Monaghan's viscosity between grains only (D35) the
+    # floor carries the model's friction: measured 0.994 of that acceleration, the floor's
+    # mu_eff 0.443-0.451 over the run's thirds; with the viscosity across the floor the
+    # drag grows with the speed (0.932, mu_eff 0.450 -> 0.469), which this test would fail.
+    from mpi4py import MPI
+    keys = ['sph.scheme="full_stress"', "sph.wall_viscosity=false"]
+    r = block_slide.one_block(33.0, 1e-3, 0, keys, comm=MPI.COMM_SELF, periodic=True)
+    mu_b = block_slide.simple_shear_friction(block_slide.block_config(33.0, 1e-3, 20.0, keys))
+    assert mu_b == pytest.approx(0.4531, abs=1e-4)
+    assert abs(r["ratio"] - 1.0) < 0.03, r
+    assert all(abs(mu - mu_b) < 0.02 for mu in r["mu"]), r
+
+
 def _layer_top_shift(tmp_path, theta, model="drucker_prager"):
     cfg = load(None, ["scene.periodic_x=true", 'scene.walls=["floor"]', "scene.length=0.04",
                       "scene.height=0.01", "sph.d=1e-3", "sph.cs=20.0",
