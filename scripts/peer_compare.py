@@ -24,13 +24,16 @@ phi = 21.9 deg, E = 5.84 MPa, nu = 0.3, rho = 2040 kg/m^3) to t = 0.8 s.  It is 
 (``taskset -c 0``: TBB then starts one thread), then psph on the same column, material,
 spacing, square lattice (the same particle count), gravity and time, with each ``--schemes``
 (one rank, ``run/bui2008.toml``'s walls: the left one and a floor 0.6 m long, where
-SPHinXsys's tank has a wall at x = 0.5 m that only its thrown grains reach).  Reported for each: wall time per
+SPHinXsys's tank has a wall at x = 0.5 m that only its thrown grains reach; with an outflow,
+so that a thrown grain that slides off the floor's end is removed, and the particle count
+reported is of the grains left).  Reported for each: wall time per
 simulated second, particles, the final E_p / E_p0 = sum y(t) / sum y(0) of the grains (equal
 masses), and the deposit against Bui's measured surface and failure line by the rules of
 ``scripts/validate_bui.py`` (the measured rods are not SPHinXsys's soil: the same target for
 every code).  ``--sphinxsys-done DIR`` reads a finished run of BIN instead (its stdout in
-DIR/run.log, its DIR/output).  With ``--write FILE`` the table goes between
-``<!-- granular-peer -->`` and ``<!-- /granular-peer -->``.
+DIR/run.log, its DIR/output); ``--psph-side`` runs psph's rows alone (no BIN needed).  With
+``--write FILE`` the table goes between ``<!-- granular-peer -->`` and
+``<!-- /granular-peer -->``.
 """
 import argparse
 import glob
@@ -132,12 +135,13 @@ def psph_column(scheme, repeats, extra=()):
           "material.psi_deg=0.0", "material.cohesion=0.0", "material.porosity=0.2",
           f"material.rho_s={rho_s!r}", f"material.youngs_modulus={c['E']!r}",
           f"material.poisson={c['nu']}", f"sph.cs={cs!r}", f"sph.d={c['dx']!r}",
-          f"scene.g={c['g']}", "scene.lattice=\"square\"",
+          f"scene.g={c['g']}", "scene.lattice=\"square\"", "scene.outflow=true",
           f"time.tb_end={c['t_end'] / math.sqrt(c['H0'] / c['g'])!r}",
           f"output.snapshot_every_tb={c['t_end'] / math.sqrt(c['H0'] / c['g'])!r}",
-          f"sph.scheme=\"{scheme}\"", *extra]
+          f"sph.scheme=\"{scheme}\""]
     if scheme == "full_stress":
         ov += ["sph.h_over_d=2.6", "contact.friction=0.0"]
+    ov += list(extra)
     walls = []
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as tmp:
@@ -149,13 +153,13 @@ def psph_column(scheme, repeats, extra=()):
     return walls, x0, x1
 
 
-def granular(binary, schemes, repeats, write, done=None):
-    """The granular peer's table (module docstring)."""
+def granular(binary, schemes, repeats, write, done=None, extra=()):
+    """The granular peer's table (module docstring); ``extra``: overrides for psph's runs."""
     exp_s, exp_f = validate_bui.load_csv("bui2008_surface.csv"), \
         validate_bui.load_csv("bui2008_failure.csv")
-    runs = [("SPHinXsys, test_2d_column_collapse (one TBB thread)",
-             sphinxsys_column(binary, repeats, done))]
-    runs += [(f"psph, sph.scheme = {sc}", psph_column(sc, repeats)) for sc in schemes]
+    runs = [] if binary is None else [("SPHinXsys, test_2d_column_collapse (one TBB thread)",
+                                       sphinxsys_column(binary, repeats, done))]
+    runs += [(f"psph, sph.scheme = {sc}", psph_column(sc, repeats, extra)) for sc in schemes]
     lines = ["| code | particles | wall per simulated s (s) | E_p/E_p0 | RMS surface, connected, "
              "5 mm envelope (mm) | runout where 2 mm deep (m) | height at the wall (m) | "
              "failure line (deg) | runs (s) |", "|---|---|---|---|---|---|---|---|---|"]
@@ -201,11 +205,21 @@ def main():
     ap.add_argument("--sphinxsys-done", metavar="DIR",
                     help="read a finished run of BIN (DIR/run.log, its stdout, and DIR/output) "
                          "instead of running it")
+    ap.add_argument("--psph-side", action="store_true",
+                    help="run only psph's rows of the granular peer's table (no SPHinXsys; "
+                         "printed, never written)")
+    ap.add_argument("--set", action="append", default=[], dest="overrides",
+                    metavar="KEY=VALUE", help="an override for psph's runs of the granular "
+                                              "table (after the column's own)")
     a = ap.parse_args()
+    if a.psph_side:
+        granular(None, a.schemes, a.repeats, None, extra=tuple(a.overrides))
+        return
     if a.sphinxsys:
         if not os.access(a.sphinxsys, os.X_OK):
             sys.exit(f"peer_compare: {a.sphinxsys} is not an executable file")
-        granular(a.sphinxsys, a.schemes, a.repeats, a.write, a.sphinxsys_done)
+        granular(a.sphinxsys, a.schemes, a.repeats, a.write, a.sphinxsys_done,
+                 tuple(a.overrides))
         return
     peer = [pysph(a.dx) for _ in range(a.repeats)]
     p_rate = statistics.median(r for _, r in peer)

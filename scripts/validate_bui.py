@@ -115,14 +115,18 @@ def evaluate(path, d, L0, H0, exp_s, exp_f):
 
 
 def first_and_last_grains(path):
-    """(first, last positions of the granular particles, in id order; t_b of the last) of the
-    snapshots of run file ``path``."""
+    """(first, last positions of the granular particles that the last snapshot holds, in id
+    order; t_b of the last) of the snapshots of run file ``path`` (grains removed by an
+    outflow on the way are left out of both)."""
     with h5py.File(path, "r") as f:
         names = sorted(f["snapshots"])
         g0, g1 = f["snapshots"][names[0]], f["snapshots"][names[-1]]
-        o0, o1 = np.argsort(g0["id"][:]), np.argsort(g1["id"][:])
-        gran = g1["kind"][:][o1] == 0
-        return g0["x"][:][o0][gran], g1["x"][:][o1][gran], float(g1.attrs["tb"])
+        id0, id1 = g0["id"][:], g1["id"][:]
+        ids = np.sort(id1[g1["kind"][:] == 0])
+        o0, o1 = np.argsort(id0), np.argsort(id1)
+        x0 = g0["x"][:][o0][np.searchsorted(id0[o0], ids)]
+        x1 = g1["x"][:][o1][np.searchsorted(id1[o1], ids)]
+        return x0, x1, float(g1.attrs["tb"])
 
 
 def evaluate_positions(x0g, x1g, d, L0, H0, exp_s, exp_f):
