@@ -171,7 +171,8 @@ SCHEME_PRESETS: dict[str, dict[str, Any]] = {
                     "sph.deviator_dissipation": 0.01, "sph.cfl": 0.4,
                     "scene.wall_stress": "extrapolated",
                     "contact.friction": 0.0,
-                    "contact.damping": 0.0, "sph.nonaffine_visc": 0.0},
+                    "contact.damping": 0.0, "sph.nonaffine_visc": 0.0,
+                    "sph.wall_viscosity": False},
 }
 
 

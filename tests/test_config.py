@@ -176,9 +176,13 @@ def test_the_full_stress_scheme_sets_its_defaults_and_a_given_key_wins(tmp_path)
     assert not full.sph.density_floor
     assert full.contact.friction == 0.0 and full.contact.damping == 0.0
     assert full.sph.nonaffine_visc == 0.0
+    # D35: Monaghan's viscosity between grains only in the full-stress scheme, across the
+    # walls too in the paper's
+    assert not full.sph.wall_viscosity and paper.sph.wall_viscosity
     mine = load(None, ["sph.scheme=\"full_stress\"", "sph.h_over_d=2.0",
-                       "contact.friction=0.3"])
+                       "contact.friction=0.3", "sph.wall_viscosity=true"])
     assert mine.sph.h_over_d == 2.0 and mine.contact.friction == 0.3
+    assert mine.sph.wall_viscosity
     assert mine.sph.kernel == "wendland_c2"
     again = load(None, data=mine.as_dict())
     assert again.as_dict() == mine.as_dict()

@@ -148,3 +148,33 @@ def test_a_damping_given_to_both_verlet_levels_decays_without_the_parasitic_mode
         out[damp] = abs(v[0, 0])
     assert out[True] == pytest.approx((1 - lam_dt) ** steps, rel=1e-12)
     assert out[False] > 10.0
+
+
+def slide_a_lone_grain(wall_viscosity, steps=12000):
+    """One grain of the default (full-stress) scene at d = 2.5 mm, put 0.2 m ahead of its
+    column on the floor with no stress and sent along it at 1 m/s: (its height above its row
+    at the end, in d; its mean deceleration over the run, in g)."""
+    from psph.config import load
+    cfg = load(None, ["sph.d=2.5e-3", 'scene.walls=["left", "floor"]', "scene.floor_length=0.5",
+                      f"sph.wall_viscosity={'true' if wall_viscosity else 'false'}"])
+    sim = make_sim(cfg)
+    p = sim.parts
+    g = np.flatnonzero(p.kind[: p.n_owned] == 0)
+    k = g[np.argmax(p.x[g, 0] - 10.0 * p.x[g, 1])]   # the bottom row's last grain
+    y0 = p.x[k, 1]
+    p.x[k, 0] += 0.2
+    p.v[k] = p.vp[k] = (1.0, 0.0)
+    p.p[k], p.s[k] = 0.0, 0.0
+    for _ in range(steps):
+        sim.step()
+    return (p.x[k, 1] - y0) / cfg.sph.d, (1.0 - p.v[k, 0]) / sim.t / cfg.scene.g
+
+
+def test_a_lone_grain_slides_along_the_floor_without_the_wall_viscositys_bounce():
+    # D35: with Monaghan's viscosity between grains only, a grain alone on the floor keeps
+    # its row and slows by a fraction of g (the wall's stress, D34, holds it); with the
+    # viscosity across the floor it is thrown up off the floor and braked at about g
+    rise, decel = slide_a_lone_grain(False)
+    assert abs(rise) < 0.1 and 0.1 < decel < 0.6
+    rise_wv, decel_wv = slide_a_lone_grain(True)
+    assert rise_wv > 1.0 and decel_wv > 2.0 * decel
