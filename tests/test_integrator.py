@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from psph import scene
+from psph.config import load
 from psph.integrator import Simulation
 from psph.particles import arrays
 
@@ -154,7 +155,6 @@ def slide_a_lone_grain(wall_viscosity, steps=12000):
     """One grain of the default (full-stress) scene at d = 2.5 mm, put 0.2 m ahead of its
     column on the floor with no stress and sent along it at 1 m/s: (its height above its row
     at the end, in d; its mean deceleration over the run, in g)."""
-    from psph.config import load
     cfg = load(None, ["sph.d=2.5e-3", 'scene.walls=["left", "floor"]', "scene.floor_length=0.5",
                       f"sph.wall_viscosity={'true' if wall_viscosity else 'false'}"])
     sim = make_sim(cfg)
@@ -173,7 +173,7 @@ def slide_a_lone_grain(wall_viscosity, steps=12000):
 def test_a_lone_grain_slides_along_the_floor_without_the_wall_viscositys_bounce():
     # D35: with Monaghan's viscosity between grains only, a grain alone on the floor keeps
     # its row and slows by a fraction of g (the wall's stress, D34, holds it); with the
-    # viscosity across the floor it is thrown up off the floor and braked at about g
+    # viscosity across the floor it is thrown up off the floor and braked several times harder
     rise, decel = slide_a_lone_grain(False)
     assert abs(rise) < 0.1 and 0.1 < decel < 0.6
     rise_wv, decel_wv = slide_a_lone_grain(True)
