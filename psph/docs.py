@@ -265,7 +265,8 @@ def output_page() -> str:
 #: The pipelines drawn in docs/architecture.md: (what, scene file or None, overrides).
 PIPELINES = [
     ("the built-in default scene (`python -m psph`: μ(I), the full-stress scheme: Wendland C2 "
-     "at 2.6 d, the stress dissipation, the extrapolated walls; D32-D34)", None, []),
+     "at 2.6 d, the stress dissipation, the extrapolated walls, Monaghan's viscosity between "
+     "grains only; D32-D35)", None, []),
     ("the built-in default scene with the paper's scheme (`--set sph.scheme=paper`: μ(I), "
      "D29, the contact law)", None, ["sph.scheme=paper"]),
     ("`run/paper_column.toml` (the paper's scheme and hypoplastic model, no contact law)",

@@ -148,7 +148,8 @@ def momentum_pass(mp: ops.Momentum) -> Pass:
     if damping:
         reads += ("grad",)
     return Pass("momentum", "force", reads, ("acc", "push") + (("accd",) if damping else ()),
-                run, "du/dt (18), Monaghan's viscosity, gravity"
+                run, "du/dt (18), Monaghan's viscosity"
+                + ("" if mp.wall_visc else " between grains only (D35)") + ", gravity"
                 + (", the non-affine viscosity into accd (D29)" if damping else ""))
 
 
