@@ -29,7 +29,7 @@ from . import schemes
 from .config import Config
 from .decomposition import Distributor
 from .diagnostics import outside_level
-from .neighbours import NeighbourList
+from .neighbours import NO_KINDS, NeighbourList
 from .particles import Particles
 from .pipeline import Pass, StepState
 from .scene import named_id_ranges
@@ -201,6 +201,7 @@ class Simulation:
         # neighbours' neighbours), plus the skin the lists tolerate
         self.halo_width = cfg.halo_width
         self.nlist = NeighbourList(self.h + self.skin)
+        self.grains_only = schemes.boundary_rows_grains_only(cfg)
         self.c_wave = ph.wave_speed()
         self.timers = Timers()
         #: what each pass of the step receives (psph.pipeline): the particles, the lists,
@@ -261,7 +262,8 @@ class Simulation:
         self.st.ghosts_stale = False
         self.timers.lap("halo")
         p.xref[: p.n] = p.x[: p.n]
-        self.nlist.build(p.x[: p.n], p.id[: p.n], p.n_owned)
+        self.nlist.build(p.x[: p.n], p.id[: p.n], p.n_owned,
+                         p.kind[: p.n] if self.grains_only else NO_KINDS)
         self.n_rebuilds += 1
         self.timers.lap("neighbours")
 

@@ -29,6 +29,7 @@ class Lists(NamedTuple):
 
 NO_ENTRIES = np.zeros(0)
 NO_ROWS = np.zeros(0, np.int64)
+NO_KINDS = np.zeros(0, np.int8)
 
 
 def lists(offsets, nbr, fw, w=None, order=None, start=None) -> Lists:
@@ -60,9 +61,14 @@ def _cell_sort(x, n, xmin, ymin, inv_cell, ncx, ncy, cell_of, cell_start, order)
 
 
 @nb.njit(cache=True)
-def _count_or_fill(x, ids, n, rc2, ncx, ncy, cell_of, cell_start, order, offsets, nbr, fill):
+def _count_or_fill(x, ids, kind, n, rc2, ncx, ncy, cell_of, cell_start, order, offsets, nbr,
+                   fill):
+    """Count (``fill`` False) or fill each row's entries within rc of particle i; with
+    ``kind`` of length n, a boundary row (kind != 0) holds its granular neighbours only."""
     total = 0
+    grains_only = len(kind) > 0
     for i in range(n):
+        bound = grains_only and kind[i] != 0
         start = offsets[i]
         c = cell_of[i]
         cx = c % ncx
@@ -79,7 +85,7 @@ def _count_or_fill(x, ids, n, rc2, ncx, ncy, cell_of, cell_start, order, offsets
                 cc = yy * ncx + xx
                 for k in range(cell_start[cc], cell_start[cc + 1]):
                     j = order[k]
-                    if j == i:
+                    if j == i or (bound and kind[j] != 0):
                         continue
                     dx = x[i, 0] - x[j, 0]
                     dy = x[i, 1] - x[j, 1]
@@ -178,12 +184,16 @@ class NeighbourList:
                                  self.first_up)
         return self._record
 
-    def build(self, x: np.ndarray, ids: np.ndarray, n_owned: int | None = None) -> None:
+    def build(self, x: np.ndarray, ids: np.ndarray, n_owned: int | None = None,
+              kind: np.ndarray = NO_KINDS) -> None:
         """Rebuild the lists for positions ``x`` (n, 2) with global ids ``ids`` (n,).
 
         Rows are sorted by ``ids``; a particle is never its own neighbour.  The first
         ``n_owned`` particles (all if None) are the owned ones, the rest ghosts: ``rows``
-        and ``n_inner`` split the rows by whether they read a ghost.
+        and ``n_inner`` split the rows by whether they read a ghost.  With the particles'
+        ``kind`` (n,), a boundary particle's row lists the granular particles alone (where
+        no pass sums over a boundary row's boundary entries:
+        :func:`psph.schemes.boundary_rows_grains_only`).
         """
         n = x.shape[0]
         n_owned = n if n_owned is None else int(n_owned)
@@ -210,15 +220,15 @@ class NeighbourList:
         inv = 1.0 / self.rc
         _cell_sort(x, n, xmin, ymin, inv, ncx, ncy, self._cell_of, self._cell_start, self._order)
         rc2 = self.rc * self.rc
-        total = _count_or_fill(x, ids, n, rc2, ncx, ncy, self._cell_of, self._cell_start,
+        total = _count_or_fill(x, ids, kind, n, rc2, ncx, ncy, self._cell_of, self._cell_start,
                                self._order, self.offsets, self.nbr, False)
         if self.nbr.shape[0] < total:
             cap = int(total * 1.25) + 16
             self.nbr = np.empty(cap, np.int64)
             self.w = np.empty(cap)
             self.fw = np.empty(cap)
-        _count_or_fill(x, ids, n, rc2, ncx, ncy, self._cell_of, self._cell_start, self._order,
-                       self.offsets, self.nbr, True)
+        _count_or_fill(x, ids, kind, n, rc2, ncx, ncy, self._cell_of, self._cell_start,
+                       self._order, self.offsets, self.nbr, True)
         _first_up(ids, n, self.offsets, self.nbr, self.first_up)
         self.n_inner = _split_rows(n, min(n_owned, n), self.offsets, self.nbr, self.rows,
                                    self._inner)

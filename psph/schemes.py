@@ -188,6 +188,18 @@ def build(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
     return Scheme(cfg.sph.scheme, passes)
 
 
+def boundary_rows_grains_only(cfg) -> bool:
+    """Whether the lists' boundary rows may hold their granular neighbours alone
+    (:meth:`psph.neighbours.NeighbourList.build`): no pass of ``cfg``'s step sums over a
+    boundary row's boundary entries.  With the continuity equation (1) a boundary row's terms
+    from another boundary particle are (0 - 0) . grad W = 0 (boundary particles do not move),
+    the walls' stress and velocity read a boundary row's granular entries, and the momentum
+    equation skips pairs of two boundary particles; summation density (15) (a boundary row's
+    rho sums all its neighbours) and the correction in the momentum equation (which reads a
+    boundary particle's M^-1) need them."""
+    return cfg.sph.density == "continuity" and cfg.sph.gradient_correction != "all"
+
+
 def written(passes) -> set:
     """Every name that ``passes`` write."""
     return {w for ps in passes for w in ps.writes}

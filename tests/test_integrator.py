@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from psph import scene
+from psph import scene, schemes
 from psph.config import load
 from psph.integrator import Simulation
 from psph.particles import arrays
@@ -178,3 +178,27 @@ def test_a_lone_grain_slides_along_the_floor_without_the_wall_viscositys_bounce(
     assert abs(rise) < 0.1 and 0.1 < decel < 0.6
     rise_wv, decel_wv = slide_a_lone_grain(True)
     assert rise_wv > 1.0 and decel_wv > 2.0 * decel
+
+
+def test_boundary_rows_without_their_boundary_entries_give_the_same_bits(monkeypatch):
+    # the full-stress default scene, d = 5 mm: its lists' boundary rows hold their granular
+    # neighbours alone (schemes.boundary_rows_grains_only); 400 steps of the collapse give
+    # the same bits as with every neighbour listed, on fewer entries
+    cfg = load(None, ["sph.d=5e-3"])
+    assert schemes.boundary_rows_grains_only(cfg)
+    assert not schemes.boundary_rows_grains_only(load(None, ['sph.gradient_correction="all"']))
+    assert not schemes.boundary_rows_grains_only(load(None, ['sph.scheme="paper"',
+                                                             'sph.density="summation"']))
+    runs = []
+    for grains_only in (True, False):
+        monkeypatch.setattr(schemes, "boundary_rows_grains_only", lambda c, g=grains_only: g)
+        sim = make_sim(cfg)
+        for _ in range(400):
+            sim.step()
+        p = sim.parts
+        runs.append((int(sim.nlist.offsets[p.n]),
+                     [getattr(p, f)[: p.n_owned].copy() for f in ("x", "v", "rho", "s")]))
+    (entries, state), (entries_all, state_all) = runs
+    assert entries < entries_all
+    for a, b in zip(state, state_all):
+        assert np.array_equal(a.view(np.int64), b.view(np.int64))

@@ -39,3 +39,23 @@ def test_rows_put_the_strips_interior_first():
     # without ghosts every row is interior, in order
     nl.build(x[:300], np.arange(300, dtype=np.int64))
     assert nl.n_inner == 300 and np.array_equal(nl.rows[:300], np.arange(300))
+
+
+def test_boundary_rows_hold_their_granular_neighbours_alone_when_given_the_kinds():
+    # the kinds given: a granular row keeps every neighbour, a boundary row only the granular
+    # ones (still sorted by id); the granular rows are the rows without the kinds
+    rng = np.random.default_rng(5)
+    x = rng.uniform(0, 10, (400, 2))
+    ids = rng.permutation(400).astype(np.int64)
+    kind = (x[:, 1] < 3.0).astype(np.int8)
+    full, grains = NeighbourList(0.9), NeighbourList(0.9)
+    full.build(x, ids)
+    grains.build(x, ids, kind=kind)
+    for i in range(len(x)):
+        row = grains.row(i)
+        if kind[i] == 0:
+            assert np.array_equal(row, full.row(i))
+        else:
+            assert np.array_equal(row, full.row(i)[kind[full.row(i)] == 0])
+        assert np.all(np.diff(ids[row]) > 0)
+    assert grains.offsets[400] < full.offsets[400]
