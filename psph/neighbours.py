@@ -61,10 +61,12 @@ def _cell_sort(x, n, xmin, ymin, inv_cell, ncx, ncy, cell_of, cell_start, order)
 
 
 @nb.njit(cache=True)
-def _count_or_fill(x, ids, kind, n, rc2, ncx, ncy, cell_of, cell_start, order, offsets, nbr,
+def _count_or_fill(x, ids, kind, n, rc2, grid, cell_of, cell_start, order, offsets, nbr,
                    fill):
-    """Count (``fill`` False) or fill each row's entries within rc of particle i; with
-    ``kind`` of length n, a boundary row (kind != 0) holds its granular neighbours only."""
+    """Count (``fill`` False) or fill each row's entries within rc of particle i, the cells
+    ``grid`` = (ncx, ncy); with ``kind`` of length n, a boundary row (kind != 0) holds its
+    granular neighbours only."""
+    ncx, ncy = grid
     total = 0
     grains_only = len(kind) > 0
     for i in range(n):
@@ -220,14 +222,14 @@ class NeighbourList:
         inv = 1.0 / self.rc
         _cell_sort(x, n, xmin, ymin, inv, ncx, ncy, self._cell_of, self._cell_start, self._order)
         rc2 = self.rc * self.rc
-        total = _count_or_fill(x, ids, kind, n, rc2, ncx, ncy, self._cell_of, self._cell_start,
+        total = _count_or_fill(x, ids, kind, n, rc2, (ncx, ncy), self._cell_of, self._cell_start,
                                self._order, self.offsets, self.nbr, False)
         if self.nbr.shape[0] < total:
             cap = int(total * 1.25) + 16
             self.nbr = np.empty(cap, np.int64)
             self.w = np.empty(cap)
             self.fw = np.empty(cap)
-        _count_or_fill(x, ids, kind, n, rc2, ncx, ncy, self._cell_of, self._cell_start,
+        _count_or_fill(x, ids, kind, n, rc2, (ncx, ncy), self._cell_of, self._cell_start,
                        self._order, self.offsets, self.nbr, True)
         _first_up(ids, n, self.offsets, self.nbr, self.first_up)
         self.n_inner = _split_rows(n, min(n_owned, n), self.offsets, self.nbr, self.rows,

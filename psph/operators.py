@@ -445,13 +445,24 @@ def clear_sums(n, sums, accd, damping):
 
 class Dissipation(NamedTuple):
     """Constants of the stress dissipation (D33): 1/c, the deviator's fraction zeta (0: the
-    pressure alone), gravity (g_x, g_y) and rho0 of its hydrostatic part."""
+    pressure alone), gravity (g_x, g_y) and rho0 of its hydrostatic part, and whether the
+    deviator's part sums across the walls (``sph.deviator_dissipation_walls``)."""
 
     inv_c: float
     zeta: float
     gx: float
     gy: float
     rho0: float
+    walls: bool
+
+
+#: (|sum_j S_j grad W_ij| h)^2 at or below which a row's support is whole, for D33's deviator
+#: part: 0.05 of a row away from walls (the interior of a lattice: 0; a free surface's rows:
+#: about 1), 0.25 of a row beside a wall with the walls in the sum (the floor's and the side
+#: walls' rows of a column at rest: 0.05-0.26, those cut by a free surface too: above 0.3;
+#: docs/model.md D33).
+WHOLE2 = 0.05 ** 2
+WHOLE2_WALLED = 0.25 ** 2
 
 
 @nb.njit(cache=True, inline="always")
@@ -475,6 +486,9 @@ def stress_dissipation(n, a, nl, prm, h):
     and, with zeta > 0, dsd_i = zeta c sum_j S_j (s_j - s_i) (-W'(r_ij)) on rows whose support
     is whole (no boundary neighbour, |sum_j S_j grad W_ij| h <= 0.05: next to a wall or a free
     surface the one-sided sum would relax the deviator that holds the material at rest).
+    With ``prm.walls`` the boundary neighbours' deviators (the walls' stress, D34, of the step
+    before) enter the deviator's sum and S_j grad W_ij, and a row beside a wall is whole where
+    |sum_j S_j grad W_ij| h <= 0.25 over grains and walls; the pressure's sum stays granular.
     A boundary row's drhod is 0.  Each row writes only its own rates."""
     x, kind, vol, p, s = a.x, a.kind, a.vol, a.p, a.s
     offsets, nbr, fw = nl.offsets, nl.nbr, nl.fw
@@ -492,6 +506,14 @@ def stress_dissipation(n, a, nl, prm, h):
             j = nbr[k]
             if kind[j] != 0:
                 walled = True
+                if prm.walls and prm.zeta > 0.0:
+                    dx = x[i, 0] - x[j, 0]
+                    dy = x[i, 1] - x[j, 1]
+                    q = vol[j] * f
+                    _, e0, e1, e2 = stress_difference(i, j, p, s, prm,
+                                                      -q * math.sqrt(dx * dx + dy * dy), dx, dy)
+                    ds0, ds1, ds2 = ds0 + e0, ds1 + e1, ds2 + e2
+                    gsx, gsy = gsx + q * dx, gsy + q * dy
                 continue
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
@@ -502,7 +524,11 @@ def stress_dissipation(n, a, nl, prm, h):
             gsx, gsy = gsx + q * dx, gsy + q * dy
         a.drhod[i] = prm.inv_c * dis
         if prm.zeta > 0.0:
-            whole = not walled and (gsx * gsx + gsy * gsy) * h2 <= 0.0025
+            g2 = (gsx * gsx + gsy * gsy) * h2
+            if walled:
+                whole = prm.walls and g2 <= WHOLE2_WALLED
+            else:
+                whole = g2 <= WHOLE2
             c = prm.zeta / prm.inv_c if whole else 0.0
             a.dsd[i, 0] = c * ds0
             a.dsd[i, 1] = c * ds1

@@ -174,7 +174,8 @@ def build(cfg, physics, mp: ops.Momentum, integrate) -> Scheme:
         passes.append(gradient_pass(corr))
     if diss:
         dp = ops.Dissipation(1.0 / physics.wave_speed(), physics.density.deviator_dissipation,
-                             *cfg.gravity, cfg.rho0)
+                             *cfg.gravity, cfg.rho0,
+                             physics.density.deviator_dissipation_walls)
         passes.append(dissipation_pass(dp, cfg.h))
         if dp.zeta > 0.0:
             passes.append(deviator_dissipation_pass())

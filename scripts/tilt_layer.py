@@ -10,7 +10,12 @@ every ``--per`` t_b up to ``--theta``, as on a tilting table: each stage restart
 last snapshot of the one before with the slope turned (the state is carried bitwise; only
 ``scene.slope_deg`` changes). At ``--theta`` it is held for ``--hold`` t_b. Prints the
 largest displacement of the top row in each tilting stage, while tilting and while held,
-in units of d.
+in units of d; then, row by row from the floor, the row's mean move along the slope while
+held (d), the normal stress, the pressure and the shear stress it carries at the end against
+the weight above it, -sigma_yy / (w cos theta), P / (w cos theta) and sigma_xy / (w sin theta)
+(w the weight per length of the grains above the row's centre), and its median sqrt(J2)/P
+against the yield surface's 3 alpha_phi. Moves are taken modulo the period (into +-L/2): a
+layer that flows further than half its length shows the remainder.
 """
 import argparse
 import os
@@ -35,6 +40,32 @@ def last_positions(path: str) -> tuple[np.ndarray, np.ndarray]:
     g, _, _ = last_snapshot(path, ("id", "kind", "x"))
     o = np.argsort(g["id"])
     return g["x"][o], g["kind"][o] == 0
+
+
+def row_report(held_from: str, held_to: str, d: float, period: float, theta: float,
+               g: float) -> None:
+    """Print the per-row table of the module's docstring for the hold ``held_from`` ->
+    ``held_to`` (run files), gravity's magnitude ``g``."""
+    a, _, _ = last_snapshot(held_from, ("id", "kind", "x"))
+    b, _, _ = last_snapshot(held_to, ("id", "kind", "x", "m", "p", "s"))
+    oa, ob = np.argsort(a["id"]), np.argsort(b["id"])
+    gran = b["kind"][ob] == 0
+    x0, x1 = a["x"][oa][gran], b["x"][ob][gran]
+    m, p, s = b["m"][ob][gran], b["p"][ob][gran], b["s"][ob][gran]
+    # rows of the hexagonal lattice, d sqrt(3)/2 apart, counted from the floor
+    row = np.rint((x0[:, 1] - x0[:, 1].min()) / (d * np.sqrt(3.0) / 2.0)).astype(int)
+    dx = (x1[:, 0] - x0[:, 0] + 0.5 * period) % period - 0.5 * period
+    th = np.radians(theta)
+    j2 = np.sqrt(0.5 * (s[:, 0] ** 2 + s[:, 1] ** 2) + s[:, 2] ** 2)
+    print("row  move (d)  -s_yy/(w cos)  P/(w cos)  s_xy/(w sin)  sqrt(J2)/P")
+    for r in range(row.max() + 1):
+        k = row == r
+        w = g * (m[row > r].sum() + 0.5 * m[k].sum()) / period
+        syy = np.median(p[k] - s[k, 1])
+        sxy = np.median(s[k, 2])
+        print(f"{r:3d}  {dx[k].mean() / d:8.3f}  {syy / (w * np.cos(th)):13.3f}  "
+              f"{np.median(p[k]) / (w * np.cos(th)):9.3f}  "
+              f"{sxy / (w * np.sin(th)) if th else 0.0:12.3f}  {np.median(j2[k] / p[k]):10.3f}")
 
 
 def main() -> None:
@@ -75,6 +106,8 @@ def main() -> None:
     print(f"tilted to {a.theta} deg by {a.step} deg every t_b {a.per}: the top row moved "
           f"{moved(marks[0], marks[-2]):.3f} d while tilting, {moved(marks[-2], marks[-1]):.3f} d "
           f"while held for t_b {a.hold}")
+    row_report(marks[-2], marks[-1], cfg.sph.d, cfg.period, a.theta,
+               float(np.hypot(*cfg.gravity)))
 
 
 if __name__ == "__main__":

@@ -147,6 +147,8 @@ def test_restart_on_two_ranks_into_a_new_file_is_bitwise(serial_run, tmp_path):
     # D32-D34: the full-stress scheme's state is the paper's (x, v, rho on both levels, s); its
     # walls' pressure and the dissipation's rates are recomputed each step
     (["sph.scheme=full_stress"], "s"),
+    # D33 across the walls reads the walls' deviator of the step before: a restart carries it
+    (["sph.scheme=full_stress", "sph.deviator_dissipation_walls=true"], "s"),
     # the paper's scheme (the default is the full-stress scheme)
     (["sph.scheme=paper"], "s")])
 def test_restart_keeps_the_stress_state(tmp_path, sets, state):

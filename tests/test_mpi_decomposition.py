@@ -310,3 +310,15 @@ def test_the_paper_scheme_is_decomposition_independent():
         ["sph.scheme=paper"],
         lambda ser: float(sum(f.name == "contact" for f in ser.physics.body_forces)))
     assert laws == 1.0
+
+
+@pytest.mark.mpi(min_size=2)
+def test_the_deviators_dissipation_across_the_walls_is_decomposition_independent():
+    # D33 with sph.deviator_dissipation_walls: the rows beside a wall read the boundary
+    # particles' deviators (D34's, of the step before), ghosts' included
+    def beside_walls(ser):
+        p = ser.parts
+        return float(np.abs(p.dsd[:p.n_owned][p.x[:p.n_owned, 1] < 1.5 * ser.cfg.sph.d]).max())
+    dissipated, _ = _stepped_alike(["sph.scheme=full_stress",
+                                    "sph.deviator_dissipation_walls=true"], beside_walls)
+    assert dissipated > 0.0

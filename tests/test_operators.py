@@ -393,7 +393,7 @@ def dissipation_rate(x, p, gy=0.0, h_over_d=2.6):
     rec = lists(nl.offsets, nl.nbr, nl.fw, nl.w)
     ops.pair_pass(n, ALL, a, rec, KernelParams(h, cw, cw, 2),
                   ops.PairFlags(True, False, False, False))
-    ops.stress_dissipation(n, a, rec, ops.Dissipation(1.0, 0.0, 0.0, gy, RHO0), h)
+    ops.stress_dissipation(n, a, rec, ops.Dissipation(1.0, 0.0, 0.0, gy, RHO0, False), h)
     return drhod
 
 
@@ -415,3 +415,47 @@ def test_riemann_dissipation_leaves_a_hydrostatic_pressure_alone_and_damps_alter
     rate = dissipation_rate(x, -x[:, 1])
     assert np.abs(rate[inner]).max() < 1e-9
     assert np.all(rate[rows == rows.max()] > 0.0)
+
+
+def deviator_dissipation_rate(x, kind, s, walls):
+    """D33's deviator rate (zeta = 1, c = 1, no gravity) of the cloud ``x`` at rest, its
+    boundary particles (``kind`` 1) carrying the deviators ``s`` like the grains."""
+    h = 2.6 * D
+    cw, _ = kernel_constants(h, "wendland_c2")
+    n = len(x)
+    nl = NeighbourList(h * 1.2)
+    nl.build(x, np.arange(n, dtype=np.int64))
+    dsd = np.zeros((n, 3))
+    a = arrays(x=x, v=np.zeros((n, 2)), m=np.ones(n), kind=kind, rho=np.ones(n),
+               drho=np.zeros(n), drhod=np.zeros(n), dsd=dsd, nnb=np.zeros(n, np.int64),
+               vol=np.full(n, np.sqrt(3.0) / 2.0), p=np.ones(n), s=s, grad=np.zeros((n, 4)),
+               minv=np.zeros((n, 3)))
+    nl.fw, nl.w = np.zeros(len(nl.nbr)), np.zeros(len(nl.nbr))
+    rec = lists(nl.offsets, nl.nbr, nl.fw, nl.w)
+    ops.pair_pass(n, ALL, a, rec, KernelParams(h, cw, cw, 2),
+                  ops.PairFlags(True, False, False, False))
+    ops.stress_dissipation(n, a, rec, ops.Dissipation(1.0, 1.0, 0.0, 0.0, RHO0, walls), h)
+    return dsd
+
+
+def test_the_deviators_dissipation_across_the_walls_damps_the_rows_beside_them():
+    """D33 with ``walls``: the rows beside a floor of boundary particles, left alone without
+    it, are dissipated: alternating rows of s_yy are pulled together there (the rate has the
+    sign of the neighbours' excess), a deviator that the walls carry unchanged gives none,
+    and the rows away from the wall are the same to the bit either way."""
+    x = lattice_cloud(24, 24, D, "hex")
+    rows = np.rint((x[:, 1] - x[:, 1].min()) / (D * np.sqrt(3.0) / 2.0)).astype(int)
+    kind = np.where(rows < 3, 1, 0).astype(np.int8)
+    side = (x[:, 0] > x[:, 0].min() + 3.0 * D) & (x[:, 0] < x[:, 0].max() - 3.0 * D)
+    beside = side & (kind == 0) & (rows <= 4)
+    alt = np.where(rows % 2 == 0, 1.0, -1.0)
+    s = np.zeros((len(x), 3))
+    s[:, 1] = np.where(kind == 0, alt, 0.0)
+    off = deviator_dissipation_rate(x, kind, s.copy(), False)
+    on = deviator_dissipation_rate(x, kind, s.copy(), True)
+    assert np.all(off[beside] == 0.0)
+    assert np.all(on[beside, 1] * alt[beside] < 0.0)
+    away = side & (rows > 6) & (rows < rows.max() - 3)
+    assert np.array_equal(off[away], on[away]) and np.all(off[away, 1] * alt[away] < 0.0)
+    uniform = np.tile([0.3, -0.3, 0.2], (len(x), 1))
+    assert np.abs(deviator_dissipation_rate(x, kind, uniform, True)[beside]).max() < 1e-9

@@ -8,7 +8,7 @@ import numba as nb
 from ..fields import NO_FIELD
 from ..keys import Key
 from ..pipeline import Pass
-from .component import Component
+from .component import Component, fail
 
 KEYS = {
     "sph.density_floor": Key(True, bool, "-",
@@ -24,6 +24,11 @@ KEYS = {
                                     "deviator's differences at this fraction zeta of its rate "
                                     "(D33; 0: off)",
                                     lambda v: None if 0 <= v <= 1 else "must lie in [0, 1]"),
+    "sph.deviator_dissipation_walls": Key(False, bool, "-",
+                                          "the deviator's dissipation (D33) across the walls "
+                                          "too: the boundary particles' deviator (D34's) "
+                                          "enters its sum, so that the rows beside a wall "
+                                          "are dissipated (their alternating rows damped)"),
 }
 
 
@@ -51,7 +56,8 @@ class Continuity(Component):
 
     name = "continuity density"
     KEYS = KEYS
-    uses = ("sph.density_floor", "sph.pressure_dissipation", "sph.deviator_dissipation")
+    uses = ("sph.density_floor", "sph.pressure_dissipation", "sph.deviator_dissipation",
+            "sph.deviator_dissipation_walls")
     fields = ("rhop", "drho")
     continuity = True
 
@@ -68,6 +74,20 @@ class Continuity(Component):
     def deviator_dissipation(self) -> float:
         """The fraction zeta of D33's rate that acts on the deviator (0: none)."""
         return self.cfg.sph.deviator_dissipation if self.dissipation else 0.0
+
+    @property
+    def deviator_dissipation_walls(self) -> bool:
+        """Whether the deviator's dissipation (D33) sums across the walls too
+        (``sph.deviator_dissipation_walls``; only with the deviator's dissipation on)."""
+        return self.deviator_dissipation > 0.0 and self.cfg.sph.deviator_dissipation_walls
+
+    @classmethod
+    def check(cls, cfg, source: str) -> None:
+        if cfg.sph.deviator_dissipation_walls and cfg.scene.wall_stress == "pressure":
+            fail(source, "sph.deviator_dissipation_walls", True,
+                 "needs walls that carry a deviator (scene.wall_stress = 'extrapolated' or "
+                 "'mirror'): with 'pressure' the walls' zero deviator would relax the rows "
+                 "beside them")
 
     def needs(self) -> tuple[str, ...]:
         return self.fields + (("drhod",) if self.dissipation else ()) \
