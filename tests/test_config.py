@@ -235,3 +235,10 @@ def test_the_wendland_kernel_refuses_a_short_support_from_a_scene_file():
         load(path, ['sph.scheme="full_stress"'])
     cfg = load(path, ['sph.scheme="full_stress"', "sph.h_over_d=2.6"])
     assert cfg.sph.kernel == "wendland_c2" and cfg.h == pytest.approx(2.6 * cfg.sph.d)
+
+
+def test_the_deviators_dissipation_across_walls_without_a_wall_deviator_is_refused():
+    # D33 across the walls reads the walls' deviator: walls that carry none are refused
+    with pytest.raises(ConfigError, match=r"sph\.deviator_dissipation_walls = True: needs walls"):
+        load(None, ["sph.deviator_dissipation_walls=true", 'scene.wall_stress="pressure"'])
+    assert load(None, ["sph.deviator_dissipation_walls=true"]).sph.deviator_dissipation_walls
